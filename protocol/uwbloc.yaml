@@ -1,0 +1,261 @@
+# uwbloc packet spec: the one source of every byte that crosses a link.
+#
+# `python protocol/generate.py` parses this file into one model (offsets, sizes, enums,
+# fingerprints) and writes the C headers (firmware/common/include/uwbloc/proto/), the Python
+# module (host/uwbloc/protocol/generated.py) and the golden vectors (protocol/golden_vectors.json).
+# Bump `version` whenever a layout changes; the C core refuses to build against another version.
+#
+# Encoding rules (all links): little-endian integers, IEEE-754 binary32 floats, no padding,
+# every message has a fixed size. A message is [link header][type byte][fields].
+# Field attributes: const (written by the encoder, checked by the decoder), min/max (checked
+# both ways), enum (value must be a member), flags (bits outside the set are invalid).
+
+version: 1
+
+constants:
+  TICK_HZ: {value: 63897600000, doc: "DW1000 time base, 128 x 499.2 MHz (one tick = 15.650040 ps)"}
+  TIMESTAMP_BITS: {value: 40, doc: "DW1000 timestamps wrap every 2^40 ticks (17.2074 s)"}
+  SPEED_OF_LIGHT_MPS: {value: 299702547, doc: "radio propagation speed in air, Decawave's value"}
+  MAX_ANCHORS: {value: 16, doc: "anchors one tag or one calibration run can handle"}
+  DISTANCES_PER_PAGE: {value: 6, doc: "anchor entries in one app_distances reply"}
+  STATS_PER_PAGE: {value: 2, doc: "anchor entries in one app_stats reply"}
+  PAN_ID: {value: 0xDECA, doc: "default 802.15.4 PAN id of an uwbloc network"}
+  ADDR_BROADCAST: {value: 0xFFFF, doc: "802.15.4 broadcast short address"}
+  ADDR_BASE_STATION: {value: 0x00FE, doc: "short address of the base station; anchors use their id (1-16)"}
+  ADDR_TAG_BASE: {value: 0x0100, doc: "tags use ADDR_TAG_BASE + n"}
+  FRAME_CONTROL_DATA: {value: 0x8841, doc: "802.15.4 data frame, PAN id compression, 16-bit dst and src"}
+
+# Error codes shared by the C core (negative return values) and Python (ProtocolError.code,
+# the serial `error` message).
+errors:
+  OK: {value: 0, doc: "success"}
+  SHORT: {value: -1, doc: "input shorter than the message"}
+  LONG: {value: -2, doc: "input longer than the message"}
+  TYPE: {value: -3, doc: "type byte names another message"}
+  RANGE: {value: -4, doc: "a field value is out of its range, not an enum member, or not its constant"}
+  NOSPACE: {value: -5, doc: "output buffer too small"}
+  CRC: {value: -6, doc: "checksum mismatch"}
+  FRAMING: {value: -7, doc: "malformed COBS frame"}
+  ARG: {value: -8, doc: "invalid argument"}
+  STATE: {value: -9, doc: "operation not allowed in the current state"}
+  RADIO: {value: -10, doc: "the radio refused or failed an operation"}
+  TIMEOUT: {value: -11, doc: "no answer in time"}
+  OVERFLOW: {value: -12, doc: "an interval is too long for exact 64-bit TWR arithmetic"}
+  HW: {value: -13, doc: "hardware did not respond as expected (e.g. wrong device id)"}
+
+enums:
+  uwb_type:
+    doc: "payload type of an UWB frame; a reply has type = request type + 1 (seed 2.1.1)"
+    values: {PING: 1, ANSWER: 2, FINAL: 3, REPORT: 4, LOCALIZE: 16, LOCALIZE_ACK: 17, ANCHOR_RANGE: 18, LOCALIZE_DONE: 19}
+  app_type:
+    doc: "first byte of a Crazyradio app-channel packet"
+    values: {POLL: 0x01, CONFIG_SET: 0x02, DISTANCES: 0x81, ATTITUDE: 0x82, STATS: 0x83, CONFIG: 0x84, ERROR: 0xEE}
+  poll_kind:
+    doc: "what a poll request asks for"
+    values: {DISTANCES: 1, ATTITUDE: 2, STATS: 3, CONFIG: 4}
+  serial_type:
+    doc: "first byte of a base-station serial frame (inside COBS, before the CRC)"
+    values: {START_LOCALIZE: 0x01, STATUS_REQUEST: 0x02, ANCHOR_RANGE: 0x81, LOCALIZE_DONE: 0x82, STATUS: 0x83, ERROR: 0xEE}
+  base_state:
+    doc: "state of the base station"
+    values: {IDLE: 0, LOCALIZING: 1, FAULT: 2}
+
+flags:
+  dist_flag:
+    doc: "status of one anchor's entry in the onboard distance table"
+    bits:
+      VALID: {value: 0x01, doc: "the entry holds a distance (some ranging has succeeded)"}
+      FRESH: {value: 0x02, doc: "a ranging succeeded since the previous poll"}
+      REPLACED: {value: 0x04, doc: "the latest ranging failed; the value is the last valid one (seed 5.3.2)"}
+      CORRECTED: {value: 0x08, doc: "the latest value was limited by the eq. 5.2 threshold correction"}
+      STALE: {value: 0x10, doc: "no successful ranging within the table's stale time"}
+
+links:
+  uwb:
+    doc: "IEEE 802.15.4 data frames between DW1000 radios; the radio appends a 2-byte FCS (CRC-16/KERMIT)"
+    max_size: 125   # 127-byte PHY payload minus the FCS
+    header: mac_header
+    discriminator: {name: type, type: u8, enum: uwb_type}
+    trailer: {name: fcs, size: 2, crc: kermit, doc: "appended and checked by the radio, not by the encoders"}
+  app:
+    doc: "Crazyradio app channel (CRTP port 13, channel 2): at most 30 data bytes per packet"
+    max_size: 30
+    discriminator: {name: type, type: u8, enum: app_type}
+  serial:
+    doc: "base station <-> host over USB serial: COBS frame of [type][fields][crc16 LE], 0x00 terminated"
+    max_size: 64
+    discriminator: {name: type, type: u8, enum: serial_type}
+    trailer: {name: crc, size: 2, crc: crc-ccitt-false, doc: "CRC-16/CCITT-FALSE over type, fields and the message's crc_extra byte"}
+
+structs:
+  mac_header:
+    doc: "802.15.4 MAC header with 16-bit addresses and PAN id compression"
+    fields:
+      - {name: frame_control, type: u16, const: 0x8841}
+      - {name: seq, type: u8, doc: "ranging sequence number; replies echo it"}
+      - {name: pan_id, type: u16}
+      - {name: dst, type: u16}
+      - {name: src, type: u16}
+  distance_entry:
+    fields:
+      - {name: distance_mm, type: u16, doc: "0 = no value yet; saturates at 65535"}
+      - {name: flags, type: u8, flags: dist_flag}
+      - {name: age_ms, type: u8, doc: "time since this anchor's last successful ranging, saturating at 255"}
+  stats_entry:
+    fields:
+      - {name: anchor_id, type: u8, doc: "0 marks an unused slot"}
+      - {name: rangings, type: u32, doc: "ranging attempts"}
+      - {name: failures, type: u32, doc: "failed rangings (bad readings, replaced by the last value)"}
+      - {name: corrections, type: u32, doc: "readings limited by the eq. 5.2 correction"}
+
+messages:
+  # --- UWB: double-sided two-way ranging (seed 2.1.1, fig. 2.1, 2.2)
+  - {name: uwb_ping, link: uwb, id: PING, doc: "tag -> anchor: starts a ranging (tag stamps T1, anchor T2)", fields: []}
+  - {name: uwb_answer, link: uwb, id: ANSWER, doc: "anchor -> tag (anchor stamps T3, tag T4)", fields: []}
+  - {name: uwb_final, link: uwb, id: FINAL, doc: "tag -> anchor (tag stamps T5, anchor T6)", fields: []}
+  - name: uwb_report
+    link: uwb
+    id: REPORT
+    doc: "anchor -> tag: the anchor's two intervals (seed fig. 2.1b)"
+    fields:
+      - {name: treply1, type: u64, doc: "T3 - T2 in ticks (mod 2^40)"}
+      - {name: tround2, type: u64, doc: "T6 - T3 in ticks (mod 2^40)"}
+  # --- UWB: anchor self-localization (seed 4.3.2)
+  - name: uwb_localize
+    link: uwb
+    id: LOCALIZE
+    doc: "token: the receiving anchor ranges every other anchor in the mask, then passes the token on"
+    fields:
+      - {name: session, type: u8}
+      - {name: rangings, type: u8, min: 1, doc: "rangings per anchor pair"}
+      - {name: anchor_mask, type: u16, doc: "bit (id - 1) set for every anchor taking part"}
+      - {name: done_mask, type: u16, doc: "anchors that already held the token"}
+      - {name: base_addr, type: u16, doc: "where distance reports go"}
+  - {name: uwb_localize_ack, link: uwb, id: LOCALIZE_ACK, doc: "anchor -> sender of the token: token taken", fields: [{name: session, type: u8}]}
+  - name: uwb_anchor_range
+    link: uwb
+    id: ANCHOR_RANGE
+    doc: "anchor -> base station: one anchor-to-anchor ranging"
+    fields:
+      - {name: session, type: u8}
+      - {name: initiator, type: u8, min: 1, max: 16}
+      - {name: responder, type: u8, min: 1, max: 16}
+      - {name: index, type: u8, doc: "ranging number within the pair"}
+      - {name: distance_mm, type: i32, doc: "0 = failed ranging"}
+  - name: uwb_localize_done
+    link: uwb
+    id: LOCALIZE_DONE
+    doc: "anchor -> base station: this anchor finished its turn"
+    fields:
+      - {name: session, type: u8}
+      - {name: anchor, type: u8, min: 1, max: 16}
+      - {name: answered_mask, type: u16, doc: "anchors that answered at least one ranging"}
+      - {name: missing_mask, type: u16, doc: "anchors that never answered"}
+  # --- App channel, host <-> Crazyflie (seed 4.1.1)
+  - name: app_poll
+    link: app
+    id: POLL
+    doc: "host -> Crazyflie: ask for one reply"
+    fields:
+      - {name: what, type: u8, enum: poll_kind}
+      - {name: page, type: u8, doc: "page of a paged reply (distances, stats)"}
+  - name: app_distances
+    link: app
+    id: DISTANCES
+    doc: "Crazyflie -> host: one page of the onboard distance table"
+    fields:
+      - {name: seq, type: u8, doc: "counts completed rangings (mod 256): unchanged means no new data"}
+      - {name: page, type: u8}
+      - {name: anchor_total, type: u8, max: 16, doc: "anchors configured; pages = ceil(total / 6)"}
+      - {name: newest_age_ms, type: u16, doc: "age of the newest reading in the table, saturating"}
+      - {name: entries, type: distance_entry, count: 6, doc: "anchors page*6 .. page*6+5 in configured order"}
+  - name: app_attitude
+    link: app
+    id: ATTITUDE
+    doc: "Crazyflie -> host: onboard attitude estimate (seed 5.2.2: pitch sign inverted onboard)"
+    fields:
+      - {name: seq, type: u16}
+      - {name: t_ms, type: u32, doc: "onboard time of the estimate"}
+      - {name: roll_deg, type: f32}
+      - {name: pitch_deg, type: f32}
+      - {name: yaw_deg, type: f32}
+  - name: app_stats
+    link: app
+    id: STATS
+    doc: "Crazyflie -> host: ranging statistics, two anchors per page"
+    fields:
+      - {name: page, type: u8}
+      - {name: anchor_total, type: u8, max: 16}
+      - {name: entries, type: stats_entry, count: 2}
+  - name: app_config_set
+    link: app
+    id: CONFIG_SET
+    doc: "host -> Crazyflie: anchors to range and the onboard eq. 5.2 settings; answered by app_config"
+    fields: &app_config_fields
+      - {name: anchor_count, type: u8, min: 1, max: 16}
+      - {name: anchor_ids, type: u8, count: 16, doc: "the first anchor_count entries are used"}
+      - {name: threshold_mm, type: u16, doc: "eq. 5.2 delta-d; 0 disables the onboard correction"}
+      - {name: rho_permille, type: u16, max: 1000, doc: "eq. 5.2 rho in 1/1000"}
+      - {name: proto_version, type: u16, doc: "spec version of the sender"}
+  - name: app_config
+    link: app
+    id: CONFIG
+    doc: "Crazyflie -> host: the configuration in force"
+    fields: *app_config_fields
+  - name: app_error
+    link: app
+    id: ERROR
+    doc: "Crazyflie -> host: a request was refused"
+    fields:
+      - {name: code, type: i16, doc: "an `errors` code"}
+      - {name: request_type, type: u8}
+  # --- Serial, host <-> base station (seed 4.3.2)
+  - name: serial_start_localize
+    link: serial
+    id: START_LOCALIZE
+    doc: "host -> base: start anchor self-localization"
+    fields:
+      - {name: session, type: u8}
+      - {name: rangings, type: u8, min: 1, doc: "rangings per anchor pair"}
+      - {name: anchor_mask, type: u16}
+      - {name: pair_timeout_ms, type: u16, doc: "give up on a silent anchor after this long"}
+  - {name: serial_status_request, link: serial, id: STATUS_REQUEST, doc: "host -> base: ask for a status frame", fields: []}
+  - name: serial_anchor_range
+    link: serial
+    id: ANCHOR_RANGE
+    doc: "base -> host: one anchor-to-anchor ranging, forwarded"
+    fields:
+      - {name: session, type: u8}
+      - {name: initiator, type: u8, min: 1, max: 16}
+      - {name: responder, type: u8, min: 1, max: 16}
+      - {name: index, type: u8}
+      - {name: distance_mm, type: i32, doc: "0 = failed ranging"}
+  - name: serial_localize_done
+    link: serial
+    id: LOCALIZE_DONE
+    doc: "base -> host: an anchor finished its turn; final = 1 when the whole sequence is over"
+    fields:
+      - {name: session, type: u8}
+      - {name: anchor, type: u8, max: 16, doc: "0 with final = 1 when the base station gave up"}
+      - {name: answered_mask, type: u16}
+      - {name: missing_mask, type: u16}
+      - {name: final, type: u8, max: 1}
+  - name: serial_status
+    link: serial
+    id: STATUS
+    doc: "base -> host: health of the base station"
+    fields:
+      - {name: state, type: u8, enum: base_state}
+      - {name: proto_version, type: u16}
+      - {name: spec_hash, type: u32}
+      - {name: uptime_ms, type: u32}
+      - {name: uwb_rx, type: u32}
+      - {name: uwb_tx, type: u32}
+      - {name: serial_errors, type: u32, doc: "frames dropped for framing or CRC errors"}
+  - name: serial_error
+    link: serial
+    id: ERROR
+    doc: "base -> host: a request failed"
+    fields:
+      - {name: code, type: i16}
+      - {name: request_type, type: u8}
