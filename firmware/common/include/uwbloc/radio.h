@@ -1,0 +1,48 @@
+/* The radio as the engines see it: an ops table plus a context pointer (libdw1000's shape), so
+ * the same engine code drives a DW1000 over SPI on the anchor and the deck, and a simulated
+ * radio on the host. The engines never block: the platform calls their on_event() handler for
+ * each radio interrupt and when their returned deadline passes. */
+#ifndef UWBLOC_RADIO_H
+#define UWBLOC_RADIO_H
+
+#include "uwbloc/port.h"
+
+/* A DW1000 timestamp: 40-bit counter of 15.65 ps ticks, held in the low bits. */
+typedef uint64_t uwb_ts;
+#define UWB_TS_MASK ((uint64_t)0xFFFFFFFFFFULL)
+
+enum radio_event {
+	RADIO_EVENT_INIT = 0,        /* first call after init: start work */
+	RADIO_EVENT_TIMEOUT,         /* the deadline an engine returned has passed */
+	RADIO_EVENT_PACKET_RECEIVED, /* a frame with a good FCS is in the receive buffer */
+	RADIO_EVENT_PACKET_SENT,     /* the last transmission left the antenna */
+	RADIO_EVENT_RX_TIMEOUT,      /* the receiver's own timeout fired */
+	RADIO_EVENT_RX_FAILED,       /* a frame was received with errors (bad FCS, PHY error) */
+};
+
+enum radio_tx_flags {
+	RADIO_TX_RX_AFTER = 1u << 0, /* turn the receiver on as soon as the frame is sent */
+};
+
+struct radio_ops {
+	/* Start an immediate transmission of frame[0..len) (without FCS; the radio appends it).
+	 * Returns 0 or a negative error. Completion is signalled by RADIO_EVENT_PACKET_SENT. */
+	int (*tx_start)(void *user, const uint8_t *frame, size_t len, unsigned flags);
+	/* Turn the receiver on until a frame arrives. */
+	int (*rx_start)(void *user);
+	/* Turn transmitter and receiver off. */
+	void (*trx_off)(void *user);
+	/* Copy the received frame (without FCS) into buf; returns its length or a negative error. */
+	int (*rx_read)(void *user, uint8_t *buf, size_t cap);
+	/* Timestamps of the last transmission and reception (antenna-delay compensated by the
+	 * radio if it was configured to; 40 bits). */
+	uwb_ts (*tx_timestamp)(void *user);
+	uwb_ts (*rx_timestamp)(void *user);
+};
+
+struct radio {
+	const struct radio_ops *ops;
+	void *user;
+};
+
+#endif

@@ -1,0 +1,132 @@
+/* The responder's half of DS-TWR. It answers straight from the receive event; the tag's
+ * asymmetric formula does not need a fixed reply time. */
+#include "uwbloc/anchor_engine.h"
+
+#include "uwbloc/proto/proto_uwb.h"
+#include "uwbloc/twr.h"
+
+int anchor_engine_init(struct anchor_engine *a, const struct anchor_config *cfg, struct radio radio)
+{
+	if (a == NULL || cfg == NULL || radio.ops == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cfg->final_timeout_us == 0u)
+		return UWBLOC_ERR_RANGE;
+	*a = (struct anchor_engine){0};
+	a->cfg = *cfg;
+	a->radio = radio;
+	a->state = ANCHOR_LISTEN;
+	a->deadline = UWBLOC_NEVER;
+	return UWBLOC_OK;
+}
+
+static uwbloc_time_us anchor_engine_listen(struct anchor_engine *a)
+{
+	a->state = ANCHOR_LISTEN;
+	a->deadline = UWBLOC_NEVER;
+	a->radio.ops->rx_start(a->radio.user);
+	return UWBLOC_NEVER;
+}
+
+static struct proto_mac_header anchor_engine_header(const struct anchor_engine *a)
+{
+	return (struct proto_mac_header){
+		.seq = a->seq, .pan_id = a->cfg.pan_id, .dst = a->peer, .src = a->cfg.address,
+	};
+}
+
+static uwbloc_time_us anchor_engine_on_ping(struct anchor_engine *a, const struct proto_mac_header *hdr,
+					    uwbloc_time_us now)
+{
+	uint8_t frame[PROTO_UWB_ANSWER_SIZE];
+	a->peer = hdr->src;
+	a->seq = hdr->seq;
+	a->t2 = a->radio.ops->rx_timestamp(a->radio.user);
+	a->count.pings++;
+	struct proto_uwb_answer answer = {.hdr = anchor_engine_header(a)};
+	int len = proto_uwb_answer_encode(&answer, frame, sizeof frame);
+	if (len < 0 || a->radio.ops->tx_start(a->radio.user, frame, (size_t)len, RADIO_TX_RX_AFTER) < 0)
+		return anchor_engine_listen(a);
+	a->state = ANCHOR_ANSWER_SENDING;
+	a->deadline = now + a->cfg.final_timeout_us;
+	return a->deadline;
+}
+
+static uwbloc_time_us anchor_engine_on_final(struct anchor_engine *a, uwbloc_time_us now)
+{
+	uint8_t frame[PROTO_UWB_REPORT_SIZE];
+	uwb_ts t6 = a->radio.ops->rx_timestamp(a->radio.user);
+	struct proto_uwb_report report = {
+		.hdr = anchor_engine_header(a),
+		.treply1 = twr_interval(a->t3, a->t2),
+		.tround2 = twr_interval(t6, a->t3),
+	};
+	int len = proto_uwb_report_encode(&report, frame, sizeof frame);
+	if (len < 0 || a->radio.ops->tx_start(a->radio.user, frame, (size_t)len, 0u) < 0)
+		return anchor_engine_listen(a);
+	a->state = ANCHOR_REPORT_SENDING;
+	a->deadline = now + a->cfg.final_timeout_us;
+	return a->deadline;
+}
+
+static uwbloc_time_us anchor_engine_on_frame(struct anchor_engine *a, uwbloc_time_us now)
+{
+	uint8_t frame[PROTO_UWB_MAX_SIZE]; /* room for any frame an anchor may be sent */
+	int len = a->radio.ops->rx_read(a->radio.user, frame, sizeof frame);
+	struct proto_mac_header hdr;
+	if (len < 0 || proto_uwb_peek_header(&hdr, frame, (size_t)len) < 0 ||
+	    hdr.pan_id != a->cfg.pan_id || hdr.dst != a->cfg.address) {
+		a->count.ignored++;
+		a->radio.ops->rx_start(a->radio.user);
+		return a->deadline;
+	}
+	int type = proto_uwb_peek_type(frame, (size_t)len);
+	if (type == PROTO_UWB_TYPE_PING) {
+		struct proto_uwb_ping ping;
+		if (proto_uwb_ping_decode(&ping, frame, (size_t)len) == UWBLOC_OK)
+			return anchor_engine_on_ping(a, &ping.hdr, now);
+	} else if (type == PROTO_UWB_TYPE_FINAL && a->state == ANCHOR_WAIT_FINAL &&
+		   hdr.src == a->peer && hdr.seq == a->seq) {
+		struct proto_uwb_final final;
+		if (proto_uwb_final_decode(&final, frame, (size_t)len) == UWBLOC_OK)
+			return anchor_engine_on_final(a, now);
+	}
+	a->count.ignored++;
+	a->radio.ops->rx_start(a->radio.user);
+	return a->deadline;
+}
+
+uwbloc_time_us anchor_engine_on_event(struct anchor_engine *a, enum radio_event ev, uwbloc_time_us now)
+{
+	if (a == NULL)
+		return UWBLOC_NEVER;
+	if (a->state != ANCHOR_LISTEN && now >= a->deadline) {
+		a->count.timeouts++;
+		(void)anchor_engine_listen(a);
+		if (ev != RADIO_EVENT_PACKET_RECEIVED)
+			return UWBLOC_NEVER;
+	}
+	switch (ev) {
+	case RADIO_EVENT_INIT:
+		return anchor_engine_listen(a);
+	case RADIO_EVENT_PACKET_RECEIVED:
+		return anchor_engine_on_frame(a, now);
+	case RADIO_EVENT_PACKET_SENT:
+		if (a->state == ANCHOR_ANSWER_SENDING) {
+			a->t3 = a->radio.ops->tx_timestamp(a->radio.user);
+			a->state = ANCHOR_WAIT_FINAL;
+			return a->deadline;
+		}
+		if (a->state == ANCHOR_REPORT_SENDING) {
+			a->count.reports++;
+			return anchor_engine_listen(a);
+		}
+		return a->deadline;
+	case RADIO_EVENT_RX_TIMEOUT:
+	case RADIO_EVENT_RX_FAILED:
+		a->radio.ops->rx_start(a->radio.user);
+		return a->deadline;
+	case RADIO_EVENT_TIMEOUT:
+	default:
+		return a->deadline;
+	}
+}

@@ -1,0 +1,85 @@
+/* cffi declarations of the portable core's engines (firmware/common/include/uwbloc/*.h).
+ * API mode: the compiler checks these against the real headers; `...` lets it fill in
+ * members Python does not touch. */
+typedef uint64_t uwbloc_time_us;
+typedef uint64_t uwb_ts;
+#define UWBLOC_NEVER ...
+#define UWB_TS_MASK ...
+#define TWR_MAX_INTERVAL ...
+#define TWR_MAX_ANTENNA_DELAY ...
+
+enum radio_event {
+	RADIO_EVENT_INIT, RADIO_EVENT_TIMEOUT, RADIO_EVENT_PACKET_RECEIVED,
+	RADIO_EVENT_PACKET_SENT, RADIO_EVENT_RX_TIMEOUT, RADIO_EVENT_RX_FAILED, ...
+};
+enum radio_tx_flags { RADIO_TX_RX_AFTER, ... };
+
+struct radio_ops { ...; };
+struct radio { const struct radio_ops *ops; void *user; };
+
+/* twr.h */
+struct twr_intervals { uint64_t round1; uint64_t reply1; uint64_t round2; uint64_t reply2; };
+uint64_t twr_interval(uwb_ts later, uwb_ts earlier);
+int twr_distance_mm(const struct twr_intervals *iv, int32_t antenna_delay_ticks, int32_t *distance_mm);
+int64_t twr_ticks_to_mm(int64_t ticks);
+
+/* dist_table.h */
+struct dist_table_config { uint16_t threshold_mm; uint16_t rho_permille; uint32_t stale_us; };
+struct dist_entry {
+	uint8_t anchor_id; uint8_t flags; int32_t value_mm; uwbloc_time_us success_us;
+	uint32_t rangings; uint32_t failures; uint32_t corrections; ...;
+};
+struct dist_table {
+	struct dist_table_config cfg; uint8_t count; uint8_t seq; uwbloc_time_us newest_us;
+	struct dist_entry entry[...]; ...;
+};
+int dist_table_init(struct dist_table *t, const struct dist_table_config *cfg, const uint8_t *anchor_ids, size_t count);
+int dist_table_update(struct dist_table *t, size_t index, int32_t measured_mm, uwbloc_time_us now);
+uint8_t dist_table_flags(const struct dist_table *t, size_t index, uwbloc_time_us now);
+uint32_t dist_table_age_ms(const struct dist_table *t, size_t index, uwbloc_time_us now, uint32_t cap);
+void dist_table_clear_fresh(struct dist_table *t, size_t first, size_t count);
+
+/* twr_initiator.h */
+enum twr_initiator_state {
+	TWR_INIT_IDLE, TWR_INIT_PING_SENDING, TWR_INIT_WAIT_ANSWER, TWR_INIT_FINAL_SENDING,
+	TWR_INIT_WAIT_REPORT, TWR_INIT_DONE, ...
+};
+struct twr_initiator_config { uint16_t pan_id; uint16_t address; uint32_t reply_timeout_us; int32_t antenna_delay_ticks; };
+struct twr_initiator {
+	struct twr_initiator_config cfg; enum twr_initiator_state state; uint16_t target; uint8_t seq;
+	uwb_ts t1; uwb_ts t4; uwb_ts t5; uwbloc_time_us deadline; int32_t distance_mm; int result; ...;
+};
+int twr_initiator_init(struct twr_initiator *in, const struct twr_initiator_config *cfg, struct radio radio);
+uwbloc_time_us twr_initiator_start(struct twr_initiator *in, uint16_t target, uwbloc_time_us now);
+uwbloc_time_us twr_initiator_on_event(struct twr_initiator *in, enum radio_event ev, uwbloc_time_us now);
+
+/* tag_engine.h */
+struct tag_config {
+	struct twr_initiator_config twr; struct dist_table_config table; uint32_t ranging_gap_us;
+	uint8_t anchor_count; uint8_t anchor_ids[...];
+};
+struct tag_engine { struct tag_config cfg; struct twr_initiator twr; struct dist_table table; uint8_t current; bool ranging; ...; };
+int tag_engine_init(struct tag_engine *tag, const struct tag_config *cfg, struct radio radio);
+uwbloc_time_us tag_engine_on_event(struct tag_engine *tag, enum radio_event ev, uwbloc_time_us now);
+int tag_engine_configure(struct tag_engine *tag, const uint8_t *anchor_ids, size_t count, uint16_t threshold_mm, uint16_t rho_permille);
+
+/* anchor_engine.h */
+enum anchor_state { ANCHOR_LISTEN, ANCHOR_ANSWER_SENDING, ANCHOR_WAIT_FINAL, ANCHOR_REPORT_SENDING, ... };
+struct anchor_config { uint16_t pan_id; uint16_t address; uint32_t final_timeout_us; };
+struct anchor_counters { uint32_t pings; uint32_t reports; uint32_t timeouts; uint32_t ignored; };
+struct anchor_engine { struct anchor_config cfg; enum anchor_state state; uint16_t peer; uint8_t seq; uwbloc_time_us deadline; struct anchor_counters count; ...; };
+int anchor_engine_init(struct anchor_engine *a, const struct anchor_config *cfg, struct radio radio);
+uwbloc_time_us anchor_engine_on_event(struct anchor_engine *a, enum radio_event ev, uwbloc_time_us now);
+
+/* app_server.h */
+struct attitude_sample { uint16_t seq; uint32_t t_ms; float roll_deg; float pitch_deg; float yaw_deg; };
+int app_server_handle(struct tag_engine *tag, const struct attitude_sample *att, const uint8_t *request, size_t len, uint8_t *reply, size_t cap, uwbloc_time_us now);
+
+/* Simulated radios: the ops call back into Python (radio_glue.c). */
+extern "Python" int py_radio_tx_start(void *, const uint8_t *, size_t, unsigned);
+extern "Python" int py_radio_rx_start(void *);
+extern "Python" void py_radio_trx_off(void *);
+extern "Python" int py_radio_rx_read(void *, uint8_t *, size_t);
+extern "Python" uint64_t py_radio_tx_timestamp(void *);
+extern "Python" uint64_t py_radio_rx_timestamp(void *);
+const struct radio_ops *uwbloc_py_radio_ops(void);

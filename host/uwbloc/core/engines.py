@@ -1,0 +1,195 @@
+"""Python handles on the C engines: the simulator's nodes run exactly the firmware's code.
+
+A `RadioPort` is whatever plays the radio (the simulated DW1000 of `uwbloc.sim`, or a test's
+fake): the C engines call its methods through the ops table in core_glue.c.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Protocol
+
+from uwbloc._core import ffi, lib
+
+NEVER: int = lib.UWBLOC_NEVER
+RX_AFTER: int = lib.RADIO_TX_RX_AFTER
+
+
+class RadioEvent(IntEnum):
+    INIT = lib.RADIO_EVENT_INIT
+    TIMEOUT = lib.RADIO_EVENT_TIMEOUT
+    PACKET_RECEIVED = lib.RADIO_EVENT_PACKET_RECEIVED
+    PACKET_SENT = lib.RADIO_EVENT_PACKET_SENT
+    RX_TIMEOUT = lib.RADIO_EVENT_RX_TIMEOUT
+    RX_FAILED = lib.RADIO_EVENT_RX_FAILED
+
+
+class RadioPort(Protocol):
+    def tx_start(self, frame: bytes, flags: int) -> int: ...
+    def rx_start(self) -> int: ...
+    def trx_off(self) -> None: ...
+    def rx_frame(self) -> bytes | None: ...
+    def tx_timestamp(self) -> int: ...
+    def rx_timestamp(self) -> int: ...
+
+
+# --- the ops table's Python side: `user` is a cffi handle on the RadioPort
+
+
+@ffi.def_extern()
+def py_radio_tx_start(user, frame, length, flags):  # type: ignore[no-untyped-def]
+    return ffi.from_handle(user).tx_start(ffi.buffer(frame, length)[:], flags)
+
+
+@ffi.def_extern()
+def py_radio_rx_start(user):  # type: ignore[no-untyped-def]
+    return ffi.from_handle(user).rx_start()
+
+
+@ffi.def_extern()
+def py_radio_trx_off(user):  # type: ignore[no-untyped-def]
+    ffi.from_handle(user).trx_off()
+
+
+@ffi.def_extern()
+def py_radio_rx_read(user, buf, cap):  # type: ignore[no-untyped-def]
+    frame = ffi.from_handle(user).rx_frame()
+    if frame is None:
+        return lib.UWBLOC_ERR_STATE
+    if len(frame) > cap:
+        return lib.UWBLOC_ERR_NOSPACE
+    ffi.memmove(buf, frame, len(frame))
+    return len(frame)
+
+
+@ffi.def_extern()
+def py_radio_tx_timestamp(user):  # type: ignore[no-untyped-def]
+    return ffi.from_handle(user).tx_timestamp()
+
+
+@ffi.def_extern()
+def py_radio_rx_timestamp(user):  # type: ignore[no-untyped-def]
+    return ffi.from_handle(user).rx_timestamp()
+
+
+class _Bound:
+    """Keeps a RadioPort's cffi handle alive as long as the engine that uses it."""
+
+    def __init__(self, port: RadioPort) -> None:
+        self.port = port
+        self._handle = ffi.new_handle(port)
+        self.radio = ffi.new("struct radio *")
+        self.radio.ops = lib.uwbloc_py_radio_ops()
+        self.radio.user = self._handle
+
+
+class CoreError(RuntimeError):
+    """A core function returned a negative error code where the caller's input was valid."""
+
+
+def _check(code: int, what: str) -> int:
+    if code < 0:
+        raise CoreError(f"{what} failed with error {code}")
+    return code
+
+
+@dataclass(frozen=True)
+class TagSettings:
+    pan_id: int
+    address: int
+    anchor_ids: tuple[int, ...]
+    reply_timeout_us: int = 1500
+    antenna_delay_ticks: int = 0
+    ranging_gap_us: int = 500
+    threshold_mm: int = 0
+    rho_permille: int = 1000
+    stale_us: int = 500_000
+
+
+@dataclass(frozen=True)
+class TableEntry:
+    anchor_id: int
+    value_mm: int
+    flags: int
+    success_us: int
+    rangings: int
+    failures: int
+    corrections: int
+
+
+class TagEngine:
+    """The Crazyflie's ranging engine and distance table, as the deck firmware runs them."""
+
+    def __init__(self, port: RadioPort, settings: TagSettings) -> None:
+        self._bound = _Bound(port)
+        self.settings = settings
+        cfg = ffi.new("struct tag_config *")
+        cfg.twr.pan_id = settings.pan_id
+        cfg.twr.address = settings.address
+        cfg.twr.reply_timeout_us = settings.reply_timeout_us
+        cfg.twr.antenna_delay_ticks = settings.antenna_delay_ticks
+        cfg.table.threshold_mm = settings.threshold_mm
+        cfg.table.rho_permille = settings.rho_permille
+        cfg.table.stale_us = settings.stale_us
+        cfg.ranging_gap_us = settings.ranging_gap_us
+        cfg.anchor_count = len(settings.anchor_ids)
+        for i, anchor in enumerate(settings.anchor_ids):
+            cfg.anchor_ids[i] = anchor
+        self.ctx = ffi.new("struct tag_engine *")
+        _check(lib.tag_engine_init(self.ctx, cfg, self._bound.radio[0]), "tag_engine_init")
+        self._reply = ffi.new("uint8_t[]", 64)
+        self._att = ffi.new("struct attitude_sample *")
+        #: on_event(event, now_us) -> next deadline in µs: the C handler itself, bound to this
+        #: engine (the simulator calls it for every radio event; no Python frame in between)
+        self.on_event = functools.partial(lib.tag_engine_on_event, self.ctx)
+
+    def handle_app(self, request: bytes, now_us: int,
+                   attitude: tuple[int, int, float, float, float] | None = None) -> bytes:
+        """Answer one app-channel request as the deck does. attitude = (seq, t_ms, roll, pitch, yaw)."""
+        att = ffi.NULL
+        if attitude is not None:
+            a = self._att
+            a.seq, a.t_ms, a.roll_deg, a.pitch_deg, a.yaw_deg = attitude
+            att = a
+        n = lib.app_server_handle(self.ctx, att, request, len(request), self._reply, 64, now_us)
+        _check(n, "app_server_handle")
+        return ffi.buffer(self._reply, n)[:]
+
+    def entries(self) -> list[TableEntry]:
+        t = self.ctx.table
+        return [TableEntry(e.anchor_id, e.value_mm, e.flags, e.success_us, e.rangings,
+                           e.failures, e.corrections) for e in (t.entry[i] for i in range(t.count))]
+
+    @property
+    def last_result(self) -> tuple[int, int, int]:
+        """(target, distance_mm, result code) of the latest exchange."""
+        twr = self.ctx.twr
+        return twr.target, twr.distance_mm, twr.result
+
+
+@dataclass(frozen=True)
+class AnchorSettings:
+    pan_id: int
+    address: int
+    final_timeout_us: int = 2000
+
+
+class AnchorEngine:
+    """An anchor's responder, as the anchor firmware runs it."""
+
+    def __init__(self, port: RadioPort, settings: AnchorSettings) -> None:
+        self._bound = _Bound(port)
+        self.settings = settings
+        cfg = ffi.new("struct anchor_config *")
+        cfg.pan_id = settings.pan_id
+        cfg.address = settings.address
+        cfg.final_timeout_us = settings.final_timeout_us
+        self.ctx = ffi.new("struct anchor_engine *")
+        _check(lib.anchor_engine_init(self.ctx, cfg, self._bound.radio[0]), "anchor_engine_init")
+        self.on_event = functools.partial(lib.anchor_engine_on_event, self.ctx)
+
+    @property
+    def counters(self) -> dict[str, int]:
+        c = self.ctx.count
+        return {"pings": c.pings, "reports": c.reports, "timeouts": c.timeouts, "ignored": c.ignored}

@@ -1,0 +1,110 @@
+"""A minimal in-test air for the C engines: ideal propagation, fixed air time, optional frame
+drops. The full physical model is uwbloc.sim; this one is small enough to reason about exactly."""
+from __future__ import annotations
+
+import heapq
+import itertools
+from collections.abc import Callable
+from fractions import Fraction
+
+from uwbloc.core.engines import RadioEvent
+
+from .exchange import C_AIR, Clock
+
+AIR_TIME_S = Fraction(200, 10**6)
+
+
+class Port:
+    """One node's radio: the RadioPort the C engine calls, and the engine it drives."""
+
+    def __init__(self, air: "Air", position_m: float, clock: Clock) -> None:
+        self.air, self.position_m, self.clock = air, position_m, clock
+        self.rx_on = False
+        self.rx_buf: bytes | None = None
+        self.tx_ts = self.rx_ts = 0
+        self.engine: object = None
+        self.sent: list[bytes] = []
+        self._generation = 0
+
+    # RadioPort
+    def tx_start(self, frame: bytes, flags: int) -> int:
+        self.rx_on = False
+        self.sent.append(frame)
+        self.air.transmit(self, frame, bool(flags & 1))
+        return 0
+
+    def rx_start(self) -> int:
+        self.rx_on = True
+        return 0
+
+    def trx_off(self) -> None:
+        self.rx_on = False
+
+    def rx_frame(self) -> bytes | None:
+        return self.rx_buf
+
+    def tx_timestamp(self) -> int:
+        return self.tx_ts
+
+    def rx_timestamp(self) -> int:
+        return self.rx_ts
+
+    # engine plumbing
+    def deliver(self, event: RadioEvent) -> None:
+        deadline = self.engine.on_event(int(event), self.air.now_us())  # type: ignore[attr-defined]
+        self._generation += 1
+        if deadline != 0xFFFFFFFFFFFFFFFF:
+            gen = self._generation
+            self.air.at(Fraction(deadline, 10**6), lambda: self._timeout(gen))
+
+    def _timeout(self, gen: int) -> None:
+        if gen == self._generation:
+            self.deliver(RadioEvent.TIMEOUT)
+
+
+class Air:
+    def __init__(self) -> None:
+        self.now = Fraction(0)
+        self.ports: list[Port] = []
+        self._queue: list[tuple[Fraction, int, Callable[[], None]]] = []
+        self._seq = itertools.count()
+        self.drop: Callable[[bytes, Port], bool] = lambda frame, port: False
+
+    def port(self, position_m: float, clock: Clock = Clock()) -> Port:
+        p = Port(self, position_m, clock)
+        self.ports.append(p)
+        return p
+
+    def now_us(self) -> int:
+        return int(self.now * 10**6)
+
+    def at(self, t: Fraction, fn: Callable[[], None]) -> None:
+        heapq.heappush(self._queue, (t, next(self._seq), fn))
+
+    def transmit(self, src: Port, frame: bytes, rx_after: bool) -> None:
+        src.tx_ts = src.clock.stamp(self.now)
+
+        def sent() -> None:
+            src.rx_on = rx_after
+            src.deliver(RadioEvent.PACKET_SENT)
+        self.at(self.now + AIR_TIME_S, sent)
+        for dst in self.ports:
+            if dst is src:
+                continue
+            tof = Fraction(abs(dst.position_m - src.position_m)) / C_AIR
+            self.at(self.now + tof + AIR_TIME_S, lambda dst=dst, tof=tof: self._arrive(dst, frame, tof))
+
+    def _arrive(self, dst: Port, frame: bytes, tof: Fraction) -> None:
+        if not dst.rx_on or self.drop(frame, dst):
+            return
+        dst.rx_on = False
+        dst.rx_buf = frame
+        dst.rx_ts = dst.clock.stamp(self.now - AIR_TIME_S)  # RMARKER: start of the frame
+        dst.deliver(RadioEvent.PACKET_RECEIVED)
+
+    def run_until(self, t_s: float) -> None:
+        end = Fraction(t_s)
+        while self._queue and self._queue[0][0] <= end:
+            self.now, _, fn = heapq.heappop(self._queue)
+            fn()
+        self.now = end
