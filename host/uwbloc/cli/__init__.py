@@ -1,0 +1,1 @@
+"""The `uwbloc` command line: one module per subcommand, wired in main.py."""

@@ -1,0 +1,21 @@
+"""Errors the CLI reports as one line on stderr with exit code 2 (bad input of any kind)."""
+from __future__ import annotations
+
+
+class UserError(Exception):
+    """Something the user gave us is wrong; the message names it."""
+
+
+def user_error_types() -> tuple[type[BaseException], ...]:
+    """Every exception type that means "bad input", not "bug": printed in one line."""
+    from uwbloc.anchors import AnchorFileError
+    from uwbloc.configfile import ConfigError
+    from uwbloc.estimate.types import BatchError
+    from uwbloc.link.transport import LinkError
+    from uwbloc.pipeline.poller import PollError
+    from uwbloc.protocol import ProtocolError
+    from uwbloc.recording import RecordingError
+    from uwbloc.replay import InputError
+
+    return (UserError, AnchorFileError, ConfigError, BatchError, LinkError, PollError, ProtocolError,
+            RecordingError, InputError, FileNotFoundError, PermissionError, IsADirectoryError)

@@ -1,0 +1,43 @@
+"""`uwbloc replay`: recorded ranges through the same host pipeline as a live flight."""
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from uwbloc.anchors import load_anchors
+from uwbloc.replay import load_ranges, load_truth, run_replay, truth_at
+from uwbloc.report import table
+
+from .config_file import load_host_config
+from .progress import Progress
+from .sim_cmd import write_json
+
+
+def add_parser(sub: Any) -> None:
+    p = sub.add_parser("replay", help="run recorded ranges through the pipeline",
+                       description="Feed a tag's ranging log (t_ms,anchor_id,distance_m; 0 = bad reading) into "
+                                   "the onboard distance table, poll it every period and localize, as live. "
+                                   "With --truth (t_ms,x_m,y_m,z_m) the accuracy is scored as in `uwbloc sim`.")
+    p.add_argument("--anchors", required=True, metavar="FILE", help="anchors file (YAML id -> {x, y, z})")
+    p.add_argument("--ranges", required=True, metavar="FILE", help="ranges.csv")
+    p.add_argument("--truth", metavar="FILE", help="truth.csv, to score the estimates")
+    p.add_argument("--out", required=True, metavar="FILE", help="estimates.csv to write (t_ms,x_m,y_m,z_m)")
+    p.add_argument("--config", metavar="FILE", help="host settings (a YAML file with a `host:` section)")
+    p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    anchors = load_anchors(args.anchors)
+    settings = load_host_config(args.config)
+    log = load_ranges(args.ranges, anchors.ids)
+    truth = truth_at(*load_truth(args.truth)) if args.truth else None
+    progress = Progress("replay", float(log.t_s[-1] - log.t_s[0]), enabled=not args.quiet)
+    metrics = run_replay(anchors, log, settings, args.out, truth, lambda done, total: progress.update(done))
+    progress.done()
+    print(table(metrics, f"uwbloc replay: {args.ranges}, {len(log.t_s)} ranges, {metrics['poses']} estimates -> {args.out}"))
+    write_json(metrics, args.json)
+    return 0
+
+

@@ -1,0 +1,150 @@
+"""`uwbloc run`: the host daemon, in real time, against a Crazyflie (or the simulated one)."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
+from uwbloc.link.transport import Transport
+from uwbloc.pipeline.pose import Pose
+from uwbloc.pipeline.runner import HostPipeline
+from uwbloc.protocol import PROTO_VERSION
+from uwbloc.recording import CsvSink, Recorder
+from uwbloc.report import RunRecord, accuracy, table, timing
+
+from .config_file import load_host_config
+from .errors import UserError
+from .sim_cmd import write_json
+
+POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_deg", "pitch_deg", "yaw_deg", "status")
+
+
+def add_parser(sub: Any) -> None:
+    p = sub.add_parser("run", help="the host daemon: poll a Crazyflie, publish poses",
+                       description="Poll a Crazyflie's distance table and attitude every 15 ms, localize and "
+                                   "publish timestamped poses. URIs: sim:// (an in-process simulated Crazyflie, "
+                                   "real time), radio://0/80/2M/E7E7E7E7E7 (Crazyradio), udp://127.0.0.1:PORT "
+                                   "(cflib's UDP driver, e.g. to `uwbloc sim --serve-udp`).")
+    p.add_argument("--uri", required=True, help="sim://, radio://... or udp://HOST:PORT")
+    p.add_argument("--anchors", metavar="FILE", help="anchors file (required except for sim://)")
+    p.add_argument("--scenario", metavar="FILE", help="sim:// only: the simulated arena (default: embedded)")
+    p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section)")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--poses", metavar="FILE", help="stream poses as CSV to FILE ('-' for stdout)")
+    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
+    p.add_argument("--json", metavar="FILE", help="write the run's metrics as JSON when it ends")
+    p.add_argument("--quiet", action="store_true", help="no status lines")
+    p.set_defaults(func=run)
+
+
+def _sim_transport(args: argparse.Namespace) -> tuple[Transport, AnchorSet, Any]:
+    from uwbloc.scenario import load_scenario
+    from uwbloc.sim.arena import Arena
+    from uwbloc.sim.link import RealtimeSimTransport
+
+    sc = load_scenario(args.scenario)
+    arena = Arena(sc.arena)
+    return RealtimeSimTransport(arena, sc.link, seed=sc.arena.seed + 1), sc.anchors, arena
+
+
+def open_uri(args: argparse.Namespace) -> tuple[Transport, AnchorSet, Any]:
+    uri: str = args.uri
+    if uri.startswith("sim://"):
+        if uri != "sim://":
+            raise UserError(f"--uri {uri}: the simulated Crazyflie is plain sim://")
+        transport, sim_anchors, arena = _sim_transport(args)
+        return transport, load_anchors(args.anchors) if args.anchors else sim_anchors, arena
+    if args.scenario:
+        raise UserError("--scenario is for --uri sim:// only")
+    if not args.anchors:
+        raise UserError(f"--anchors FILE is needed with --uri {uri}")
+    from uwbloc.link.uri import open_transport
+
+    return open_transport(uri), load_anchors(args.anchors), None
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.duration is not None and not args.duration > 0:
+        raise UserError(f"--duration must be > 0 seconds, not {args.duration}")
+    settings = load_host_config(args.config)
+    transport, anchors, arena = open_uri(args)
+    recorder = None
+    if args.out:
+        recorder = Recorder(args.out, {"source": f"run {args.uri}", "proto_version": PROTO_VERSION})
+        save_anchors(Path(args.out) / "anchors.yaml", anchors)
+    poses = _pose_sink(args.poses)
+    quiet = args.quiet
+    pipeline = HostPipeline(transport, anchors, settings, recorder,
+                            on_event=None if quiet else lambda e: print(f"t={e.t:7.2f} s  {e.message}", file=sys.stderr))
+    record = RunRecord()
+    truth = None
+    if arena is not None:
+        def truth(t: float) -> Any:
+            return arena.crazyflie.truth(transport.arena_time(t))  # type: ignore[attr-defined]
+    last_status = time.monotonic()
+    wall0 = time.monotonic()
+    interrupted = False
+    try:
+        for pose in pipeline.run(args.duration):
+            if poses is not None:
+                poses.row(_pose_row(pose))
+            record.add(pose.t, pose.position, pose.status, truth(pose.t)[0] if truth else None)
+            if not quiet and time.monotonic() - last_status >= 1.0:
+                last_status = time.monotonic()
+                p = pose.position
+                print(f"t={time.monotonic() - wall0:7.1f} s  x {p[0]:6.3f}  y {p[1]:6.3f}  z {p[2]:6.3f} m  "
+                      f"{pipeline.stats.update_rate_hz:5.1f} poses/s  {pose.status}", file=sys.stderr)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        pipeline.close()
+        if poses is not None:
+            poses.close()
+    st = pipeline.stats
+    metrics: dict[str, Any] = {"source": args.uri, "poses": st.poses, "ok_poses": st.ok_poses,
+                               "wall_s": time.monotonic() - wall0}
+    if record.truth:
+        metrics.update(accuracy(record, anchors, settings.localizer.range_std_m))
+    metrics.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
+    ps = pipeline.poller.stats
+    metrics["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
+                       "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
+    metrics["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
+                         for e in pipeline.events]
+    print(table(metrics, f"uwbloc run: {args.uri}, {st.poses} poses in {metrics['wall_s']:.1f} s"))
+    write_json(metrics, args.json)
+    return 130 if interrupted else 0
+
+
+class _StdoutSink:
+    def __init__(self) -> None:
+        import csv
+        self._w = csv.writer(sys.stdout)
+        self._w.writerow(POSE_COLUMNS)
+
+    def row(self, values: tuple[Any, ...]) -> None:
+        self._w.writerow(values)
+        sys.stdout.flush()
+
+    def close(self) -> None:
+        sys.stdout.flush()
+
+
+def _pose_sink(target: str | None) -> Any:
+    if target is None:
+        return None
+    if target == "-":
+        return _StdoutSink()
+    return CsvSink(target, POSE_COLUMNS)
+
+
+def _pose_row(pose: Pose) -> tuple[Any, ...]:
+    p = pose.position
+
+    def f(x: float | None) -> str:
+        return "" if x is None else f"{x:.4f}"
+    return (f"{pose.t:.4f}", f(p[0]), f(p[1]), f(p[2]), f(pose.roll_deg), f(pose.pitch_deg), f(pose.yaw_deg),
+            pose.status)

@@ -1,0 +1,71 @@
+"""`uwbloc sim`: fly the simulated arena through the whole host pipeline and score it."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from uwbloc.estimate.config import describe
+from uwbloc.scenario import Scenario, default_text, load_scenario
+
+from .errors import UserError
+from uwbloc.sim.session import SimSession
+
+
+def add_parser(sub: Any) -> None:
+    p = sub.add_parser("sim", help="fly the simulated arena and score the localization",
+                       description="Fly a simulated Crazyflie among simulated DW1000 anchors, each running the "
+                                   "real firmware core, through the host pipeline; print accuracy against ground "
+                                   "truth and the Cramer-Rao bound. Without --scenario: the embedded default "
+                                   "(6 anchors in a 6 x 6 x 3 m room, a 30 s figure-8 at 1 m).")
+    p.add_argument("--scenario", metavar="FILE", help="scenario YAML (see --print-scenario)")
+    p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
+    p.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
+    p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
+    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
+    p.add_argument("--print-scenario", action="store_true", help="print the default scenario and exit")
+    p.add_argument("--print-host-config", action="store_true", help="print every host (localizer) key with its default")
+    p.add_argument("--quiet", action="store_true", help="no progress or status lines")
+    p.set_defaults(func=run)
+
+
+def apply_overrides(sc: Scenario, duration: float | None, seed: int | None) -> Scenario:
+    if duration is not None:
+        if not duration > 0:
+            raise UserError(f"--duration must be > 0 seconds, not {duration}")
+        sc = dataclasses.replace(sc, duration_s=duration)
+    if seed is not None:
+        sc = dataclasses.replace(sc, arena=dataclasses.replace(sc.arena, seed=seed))
+    return sc
+
+
+def write_json(metrics: dict[str, Any], target: str | None) -> None:
+    if target is None:
+        return
+    text = json.dumps(metrics, indent=2, default=float)
+    if target == "-":
+        print(text)
+        return
+    try:
+        Path(target).write_text(text + "\n")
+    except OSError as e:
+        raise UserError(f"cannot write {target}: {e.strerror or e}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.print_scenario:
+        sys.stdout.write(default_text())
+        return 0
+    if args.print_host_config:
+        sys.stdout.write(describe())
+        return 0
+    sc = apply_overrides(load_scenario(args.scenario), args.duration, args.seed)
+    session = SimSession(sc, out=args.out, quiet=args.quiet)
+    metrics = session.run()
+    print(session.summary(metrics))
+    write_json(metrics, args.json)
+    return 0

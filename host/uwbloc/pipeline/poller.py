@@ -1,0 +1,204 @@
+"""Polling the onboard distance table and attitude over the app channel (seed 4.1.1).
+
+Every period (15 ms by default) the poller asks for each page of distances, then for the
+attitude: the link carries one 30-byte packet each way, so they cannot come together. The
+schedule is drift-free: tick k is due at t0 + k * period on the transport's monotonic clock,
+and a tick that is more than a period late is skipped (counted), not squeezed in.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uwbloc.link.transport import LinkError, Transport
+from uwbloc.protocol import (DISTANCES_PER_PAGE, PROTO_VERSION, AppAttitude, AppConfig, AppConfigSet, AppDistances,
+                             AppError, AppPoll, AppStats, AppType, PollKind, ProtocolError, decode_app)
+
+_DIST = int(AppType.DISTANCES)
+_ATT = int(AppType.ATTITUDE)
+_ERR = int(AppType.ERROR)
+_PAGE_OFFSET = 2  # type, seq, page: the page byte of an app_distances reply
+
+
+class PollError(RuntimeError):
+    """The Crazyflie does not answer as an uwbloc deck does (one line, for the user)."""
+
+
+@dataclass(frozen=True)
+class PollSettings:
+    period_s: float = 0.015
+    timeout_s: float = 0.005
+
+
+@dataclass
+class Snapshot:
+    """One poll: the distance table (all pages) and the attitude, with host timestamps."""
+    t_sent: float
+    t_received: float          # when the last distances page arrived
+    rtt_s: float               # round trip of that page
+    anchor_ids: np.ndarray
+    distances_m: np.ndarray
+    flags: np.ndarray
+    ages_s: np.ndarray
+    seq: int
+    attitude: AppAttitude | None
+    t_attitude: float | None
+
+
+@dataclass
+class PollStats:
+    ticks: int = 0
+    skipped: int = 0
+    timeouts: int = 0
+    bad_replies: int = 0
+    lateness_s: list[float] = field(default_factory=list)
+    t_first: float | None = None
+    t_last: float | None = None
+
+    @property
+    def rate_hz(self) -> float:
+        if self.t_first is None or self.t_last is None or self.t_last <= self.t_first:
+            return 0.0
+        return (self.ticks - 1) / (self.t_last - self.t_first)
+
+    @property
+    def jitter_ms(self) -> float:
+        """Standard deviation of each tick's start against its schedule."""
+        return float(np.std(self.lateness_s) * 1e3) if self.lateness_s else 0.0
+
+
+class Poller:
+    def __init__(self, transport: Transport, settings: PollSettings = PollSettings()) -> None:
+        self.transport = transport
+        self.settings = settings
+        self.clock = transport.clock
+        self.stats = PollStats()
+        self.anchor_ids: tuple[int, ...] = ()
+        self.onboard_threshold_mm = 0
+        self._pages = 1
+        self._t0: float | None = None
+        self._k = 0
+        self._poll_att = AppPoll(what=PollKind.ATTITUDE, page=0).encode()
+        self._poll_dist: list[bytes] = []
+
+    # --- set-up
+    def _ask(self, packet: bytes, want: int, tries: int = 5) -> object:
+        for _ in range(tries):
+            reply = self.transport.request(packet, self.settings.timeout_s * 4,
+                                           accept=lambda b: len(b) > 0 and b[0] in (want, _ERR))
+            if reply is None:
+                continue
+            try:
+                return decode_app(reply)
+            except ProtocolError as e:
+                raise PollError(f"the Crazyflie's reply is not an uwbloc message ({e})") from None
+        raise PollError("the Crazyflie does not answer on the app channel (is the uwbloc app flashed?)")
+
+    def configure(self, anchor_ids: tuple[int, ...] | None = None, threshold_mm: int | None = None,
+                  rho_permille: int | None = None) -> AppConfig:
+        """Read the deck's configuration; send ours when it differs (anchors, eq. 5.2)."""
+        cfg = self._ask(AppPoll(what=PollKind.CONFIG, page=0).encode(), int(AppType.CONFIG))
+        if isinstance(cfg, AppError):
+            raise PollError(f"the Crazyflie refused the configuration request (error {cfg.code})")
+        assert isinstance(cfg, AppConfig)
+        if cfg.proto_version != PROTO_VERSION:
+            raise PollError(f"the Crazyflie speaks protocol version {cfg.proto_version}, this host {PROTO_VERSION}: "
+                            "flash the matching firmware")
+        onboard = tuple(cfg.anchor_ids[:cfg.anchor_count])
+        want = (anchor_ids if anchor_ids is not None else onboard,
+                cfg.threshold_mm if threshold_mm is None else threshold_mm,
+                cfg.rho_permille if rho_permille is None else rho_permille)
+        if want != (onboard, cfg.threshold_mm, cfg.rho_permille):
+            ids = want[0] + (0,) * (16 - len(want[0]))
+            reply = self._ask(AppConfigSet(anchor_count=len(want[0]), anchor_ids=ids, threshold_mm=want[1],
+                                           rho_permille=want[2], proto_version=PROTO_VERSION).encode(),
+                              int(AppType.CONFIG))
+            if not isinstance(reply, AppConfig):
+                raise PollError(f"the Crazyflie refused the anchors {want[0]} (error {getattr(reply, 'code', '?')})")
+            cfg = reply
+        self.anchor_ids = tuple(cfg.anchor_ids[:cfg.anchor_count])
+        self.onboard_threshold_mm = cfg.threshold_mm
+        self._pages = max(1, math.ceil(len(self.anchor_ids) / DISTANCES_PER_PAGE))
+        self._poll_dist = [AppPoll(what=PollKind.DISTANCES, page=p).encode() for p in range(self._pages)]
+        return cfg
+
+    def stats_pages(self) -> list[AppStats]:
+        """The deck's per-anchor ranging statistics (a slow poll, not part of the 15 ms cycle)."""
+        out = []
+        for page in range(max(1, math.ceil(len(self.anchor_ids) / 2))):
+            reply = self._ask(AppPoll(what=PollKind.STATS, page=page).encode(), int(AppType.STATS))
+            if isinstance(reply, AppStats):
+                out.append(reply)
+        return out
+
+    # --- the cycle
+    def wait_next(self) -> float:
+        """Sleep until the next tick is due; returns its scheduled time."""
+        clock, period = self.clock, self.settings.period_s
+        now = clock.now()
+        if self._t0 is None:
+            self._t0, self._k = now, 0
+        due = self._t0 + self._k * period
+        if now - due > period:  # fell behind: skip the slots that are gone
+            missed = int((now - due) // period)
+            self.stats.skipped += missed
+            self._k += missed
+            due = self._t0 + self._k * period
+        clock.sleep_until(due)
+        self._k += 1
+        self.stats.lateness_s.append(clock.now() - due)
+        return due
+
+    def poll(self) -> Snapshot | None:
+        """One tick's requests; None when the distances did not come (the tick still counts)."""
+        transport, timeout = self.transport, self.settings.timeout_s
+        clock = self.clock
+        s = self.stats
+        s.ticks += 1
+        t_sent = clock.now()
+        if s.t_first is None:
+            s.t_first = t_sent
+        s.t_last = t_sent
+        pages: list[AppDistances] = []
+        t_rx = rtt = 0.0
+        for page, request in enumerate(self._poll_dist):
+            t_req = clock.now()
+            reply = transport.request(request, timeout,
+                                      accept=lambda b, p=page: len(b) > _PAGE_OFFSET and b[0] == _DIST and b[_PAGE_OFFSET] == p)
+            if reply is None:
+                s.timeouts += 1
+                return None
+            t_rx = clock.now()
+            rtt = t_rx - t_req
+            try:
+                pages.append(AppDistances.decode(reply))
+            except ProtocolError:
+                s.bad_replies += 1
+                return None
+        n = len(self.anchor_ids)
+        entries = [e for p in pages for e in p.entries][:n]
+        distances = np.fromiter((e.distance_mm for e in entries), float, n) * 1e-3
+        flags = np.fromiter((e.flags for e in entries), np.int64, n)
+        ages = np.fromiter((e.age_ms for e in entries), float, n) * 1e-3
+
+        attitude, t_att = None, None
+        reply = transport.request(self._poll_att, timeout, accept=lambda b: len(b) > 0 and b[0] in (_ATT, _ERR))
+        if reply is None:
+            s.timeouts += 1
+        else:
+            try:
+                msg = decode_app(reply)
+                if isinstance(msg, AppAttitude):
+                    attitude, t_att = msg, clock.now()
+            except ProtocolError:
+                s.bad_replies += 1
+        return Snapshot(t_sent, t_rx, rtt, np.asarray(self.anchor_ids), distances, flags, ages,
+                        pages[0].seq, attitude, t_att)
+
+    def close(self) -> None:
+        try:
+            self.transport.close()
+        except LinkError:
+            pass

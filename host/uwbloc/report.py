@@ -1,0 +1,100 @@
+"""The numbers a run is judged by, as a JSON-ready dict and as a table for the terminal.
+
+Keys (docs/metrics.md): rmse_m {x, y, z, 3d}, p95_m, max_m, mean_error_m, crlb_rmse_m
+{x, y, z, 3d} (the per-fix Cramer-Rao bound along the same path with the same anchors and
+range noise), update_rate_hz, latency_ms {p50, p99}, processing_ms {p50, p99}, poll {...},
+anchors {id: {success_rate, bad_readings, corrected, ...}}, and sim_speed_x for simulations.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from uwbloc.anchors import AnchorSet
+from uwbloc.estimate.crlb import crlb_rmse
+from uwbloc.metrics import ErrorStats
+
+
+@dataclass
+class RunRecord:
+    """What a run collects as it goes, to be scored at the end."""
+    t: list[float] = field(default_factory=list)
+    est: list[np.ndarray] = field(default_factory=list)
+    truth: list[tuple[float, float, float]] = field(default_factory=list)
+    status: list[str] = field(default_factory=list)
+
+    def add(self, t: float, position: np.ndarray, status: str, truth: tuple[float, float, float] | None) -> None:
+        self.t.append(t)
+        self.est.append(np.asarray(position, dtype=float))
+        self.status.append(status)
+        if truth is not None:
+            self.truth.append(truth)
+
+
+def _pct(values: list[float] | np.ndarray, q: float) -> float | None:
+    return float(np.percentile(values, q)) if len(values) else None
+
+
+def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float = 1.0) -> dict[str, Any]:
+    """Error against truth and the bound, skipping the filter's first `warmup_s` (convergence)."""
+    if not rec.truth:
+        return {}
+    t = np.asarray(rec.t)
+    keep = t >= t[0] + warmup_s if len(t) and t[-1] - t[0] > 2 * warmup_s else np.ones(len(t), bool)
+    est, tru = np.asarray(rec.est)[keep], np.asarray(rec.truth)[keep]
+    stats = ErrorStats.from_arrays(est, tru)
+    out: dict[str, Any] = stats.to_dict()
+    out["rmse_xy_per_axis_m"] = stats.rmse_xy_per_axis
+    bound = crlb_rmse(anchors, tru[:: max(1, len(tru) // 2000)], sigma)
+    out["crlb_rmse_m"] = bound.to_dict()["rmse_m"]
+    out["crlb"] = bound.to_dict()
+    out["scored_from_s"] = float(t[keep][0] - t[0]) if keep.any() else 0.0
+    return out
+
+
+def timing(latency_s: list[float], processing_s: list[float], update_rate_hz: float) -> dict[str, Any]:
+    return {
+        "update_rate_hz": update_rate_hz,
+        "latency_ms": {"p50": _ms(_pct(latency_s, 50)), "p99": _ms(_pct(latency_s, 99))},
+        "processing_ms": {"p50": _ms(_pct(processing_s, 50)), "p99": _ms(_pct(processing_s, 99))},
+    }
+
+
+def _ms(x: float | None) -> float | None:
+    return None if x is None else x * 1e3
+
+
+def _cm(x: float | None) -> str:
+    return "-" if x is None else f"{x * 100:.1f}"
+
+
+def table(m: dict[str, Any], title: str) -> str:
+    """A plain-text summary for the terminal."""
+    lines = [title]
+    if "rmse_m" in m:
+        r, b = m["rmse_m"], m["crlb_rmse_m"]
+        lines.append(f"  position error  rmse x {_cm(r['x'])}  y {_cm(r['y'])}  z {_cm(r['z'])}  3d {_cm(r['3d'])} cm"
+                     f"   p95 {_cm(m['p95_m'])} cm   max {_cm(m['max_m'])} cm")
+        lines.append(f"  per-fix bound   crlb x {_cm(b['x'])}  y {_cm(b['y'])}  z {_cm(b['z'])}  3d {_cm(b['3d'])} cm"
+                     f"   (rmse / bound {r['3d'] / b['3d']:.2f})")
+    lat, proc = m.get("latency_ms", {}), m.get("processing_ms", {})
+    if lat:
+        lines.append(f"  updates         {m['update_rate_hz']:.1f} /s   latency p50 {lat['p50']:.1f} ms  "
+                     f"p99 {lat['p99']:.1f} ms   host processing p50 {proc['p50']:.3f} ms")
+    if "poll" in m:
+        p = m["poll"]
+        lines.append(f"  polls           {p['rate_hz']:.1f} /s  jitter {p['jitter_ms']:.2f} ms  "
+                     f"skipped {p['skipped']}  lost replies {p['timeouts']}")
+    if m.get("anchors"):
+        lines.append("  anchor  success  bad readings  corrected  bias cm  std cm")
+        for aid, a in m["anchors"].items():
+            sr = a.get("success_rate")
+            lines.append(f"  {aid:>6}  {'-' if sr is None else f'{sr * 100:6.1f}%'}  {a.get('bad_readings', 0):>12}"
+                         f"  {a.get('corrected', 0):>9}  {_cm(a.get('bias_m')):>7}  {_cm(a.get('std_m')):>6}")
+    if "sim_speed_x" in m:
+        lines.append(f"  simulation      {m['sim_speed_x']:.1f}x real time")
+    for ev in m.get("events", [])[:20]:
+        lines.append(f"  event  t={ev['t_s']:7.2f} s  {ev['message']}")
+    return "\n".join(lines)

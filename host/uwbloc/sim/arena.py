@@ -1,0 +1,147 @@
+"""The simulated arena: anchors and a Crazyflie on one medium, each node running the C core.
+
+Everything is driven by one discrete-event loop in simulated seconds and one seeded RNG, so a
+run is reproducible bit for bit for a given seed.
+"""
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from uwbloc.anchors import AnchorSet
+from uwbloc.core.engines import AnchorEngine, AnchorSettings, RadioEvent, TagEngine, TagSettings
+from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID
+
+from .attitude import AttitudeModel, OnboardAttitude, true_attitude
+from .clock import WRAP, DeviceClock
+from .events import EventLoop
+from .medium import Medium, RadioModel, RadioNode
+from .trajectory import Trajectory, TrajectoryConfig
+
+
+@dataclass(frozen=True)
+class AnchorFailure:
+    anchor_id: int
+    from_s: float
+    to_s: float
+
+
+@dataclass(frozen=True)
+class TagFirmware:
+    """Settings of the deck firmware's tag engine and distance table."""
+    reply_timeout_us: int = 1000
+    ranging_gap_us: int = 300
+    threshold_mm: int = 0          # onboard eq. 5.2 off by default: the host applies it
+    rho_permille: int = 1000
+    stale_us: int = 300_000
+
+
+@dataclass(frozen=True)
+class ArenaConfig:
+    anchors: AnchorSet
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    radio: RadioModel = field(default_factory=RadioModel)
+    attitude: AttitudeModel = field(default_factory=AttitudeModel)
+    firmware: TagFirmware = field(default_factory=TagFirmware)
+    anchor_failures: tuple[AnchorFailure, ...] = ()
+    seed: int = 1
+
+
+@dataclass(frozen=True)
+class Ranging:
+    """One ranging as the tag logged it: 0 mm is a failed ranging."""
+    t: float
+    anchor_id: int
+    distance_mm: int
+
+
+class SimCrazyflie:
+    """The flying tag: a trajectory, the deck's tag engine on a simulated DW1000, and the
+    onboard attitude estimate; it answers app-channel requests like the deck firmware."""
+
+    def __init__(self, arena: "Arena", cfg: ArenaConfig, clock: DeviceClock, delays: tuple[float, float]) -> None:
+        self.arena = arena
+        self.trajectory = Trajectory(cfg.trajectory)
+        model = cfg.radio
+        self.node = RadioNode(arena.medium, "tag", ADDR_TAG_BASE, PAN_ID, clock, self.trajectory.position_tuple,
+                              delays[0], delays[1])
+        fw = cfg.firmware
+        # The deck subtracts the nominal antenna delays in software; deviations stay as bias.
+        self.engine = TagEngine(self.node, TagSettings(
+            pan_id=PAN_ID, address=ADDR_TAG_BASE, anchor_ids=cfg.anchors.ids,
+            reply_timeout_us=fw.reply_timeout_us, antenna_delay_ticks=2 * model.antenna_delay_ticks,
+            ranging_gap_us=fw.ranging_gap_us, threshold_mm=fw.threshold_mm, rho_permille=fw.rho_permille,
+            stale_us=fw.stale_us))
+        self.node.engine = self.engine
+        self.node.on_delivered = self._log_ranging
+        self.attitude = OnboardAttitude(self.trajectory, cfg.attitude, arena.rng)
+        self.rangings: list[Ranging] = []
+        self.on_ranging: Callable[[Ranging], None] | None = None
+        self._seq = 0
+
+    def _log_ranging(self) -> None:
+        seq = self.engine.ctx.table.seq
+        if seq != self._seq:
+            self._seq = seq
+            target, mm, _ = self.engine.last_result
+            r = Ranging(self.arena.loop.now, target, mm)
+            self.rangings.append(r)
+            if self.on_ranging is not None:
+                self.on_ranging(r)
+
+    def handle_app(self, request: bytes) -> bytes:
+        t = self.arena.loop.now
+        return self.engine.handle_app(request, round(t * 1e6), self.attitude.sample(t))
+
+    def truth(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """Position (m) and attitude (deg) at time t."""
+        return self.trajectory.position_tuple(t), true_attitude(self.trajectory, t)
+
+
+class Arena:
+    def __init__(self, cfg: ArenaConfig) -> None:
+        self.cfg = cfg
+        self.rng = random.Random(cfg.seed)
+        self.loop = EventLoop()
+        self.medium = Medium(self.loop, cfg.radio, self.rng)
+        self.anchors: dict[int, RadioNode] = {}
+        self.anchor_engines: dict[int, AnchorEngine] = {}
+        for aid, pos in zip(cfg.anchors.ids, cfg.anchors.positions):
+            p = (float(pos[0]), float(pos[1]), float(pos[2]))
+            node = RadioNode(self.medium, f"anchor {aid}", aid, PAN_ID, self._clock(), lambda t, p=p: p,
+                             *self._delays())
+            engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, address=aid))
+            node.engine = engine
+            self.medium.add(node)
+            self.anchors[aid] = node
+            self.anchor_engines[aid] = engine
+        self.crazyflie = SimCrazyflie(self, cfg, self._clock(), self._delays())
+        self.medium.add(self.crazyflie.node)
+        for node in self.anchors.values():
+            node.deliver(RadioEvent.INIT)
+        self.crazyflie.node.deliver(RadioEvent.INIT)
+        for f in cfg.anchor_failures:
+            if f.anchor_id in self.anchors:
+                self.loop.at(f.from_s, self._power, (f.anchor_id, False))
+                self.loop.at(f.to_s, self._power, (f.anchor_id, True))
+
+    def _clock(self) -> DeviceClock:
+        ppm = self.cfg.radio.clock_drift_ppm
+        return DeviceClock(self.rng.randrange(WRAP), self.rng.uniform(-ppm, ppm))
+
+    def _delays(self) -> tuple[float, float]:
+        m = self.cfg.radio
+        spread = m.antenna_delay_spread_ticks
+        return (m.antenna_delay_ticks + self.rng.gauss(0, spread) if spread else float(m.antenna_delay_ticks),
+                m.antenna_delay_ticks + self.rng.gauss(0, spread) if spread else float(m.antenna_delay_ticks))
+
+    def _power(self, arg: tuple[int, bool]) -> None:
+        self.anchors[arg[0]].power(arg[1])
+
+    def run_until(self, t: float, stop: Callable[[], bool] | None = None) -> bool:
+        return self.loop.run_until(t, stop)
+
+    @property
+    def now(self) -> float:
+        return self.loop.now

@@ -1,0 +1,294 @@
+"""The shared UWB medium: who hears which frame, when, and with which timestamp.
+
+Physics modelled (parameters in `RadioModel`, documented in docs/simulation.md):
+- propagation at SPEED_OF_LIGHT_MPS between the nodes' positions at transmit time;
+- each DW1000's free-running clock (offset, drift in ppm) stamps the RMARKER of every frame;
+- TX and RX antenna delays: true per-device values in the air path, the programmed values
+  subtracted by the radio, so an uncalibrated device shows up as a range bias;
+- first-path detection jitter: Gaussian noise on every receive timestamp, scaled so that one
+  DS-TWR range has standard deviation `range_noise_m` (see `rx_jitter_ticks`);
+- NLOS: each tag-anchor link is blocked with probability `outlier_prob` per channel coherence
+  time; a blocked link's first path arrives `outlier_bias_m` late (a positive range bias);
+- frame loss with probability `loss_prob` per frame (preamble not detected: no event);
+- bit errors with probability `corrupt_prob` per frame: the 802.15.4 FCS (CRC-16/KERMIT,
+  appended and checked with crcmod) fails and the receiver reports RX_FAILED;
+- half duplex, receivers that must be listening from the preamble on, collisions (every node
+  of a room-sized arena hears every other: two frames overlapping in time destroy each other
+  at every receiver; no capture effect), and the DW1000's hardware frame filter (PAN id and
+  destination address), which drops foreign frames without waking the microcontroller;
+- microcontroller latency between a radio event and the next transmission start.
+"""
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uwbloc.core.engines import NEVER, RX_AFTER, RadioEvent
+from uwbloc.protocol import ADDR_BROADCAST, SPEED_OF_LIGHT_MPS, TICK_HZ
+from uwbloc.protocol.fcs import fcs_append, fcs_check
+
+from .clock import WRAP, DeviceClock
+from .events import EventLoop
+from .phy import PhyMode
+
+ERR_RADIO = -10
+M_PER_TICK = SPEED_OF_LIGHT_MPS / TICK_HZ
+# Var(DS-TWR tof) = 0.375 * Var(rx stamp): the three receive stamps T2, T4, T6 enter the
+# time of flight with weights 1/4, 1/2, 1/4 (equal replies), TX stamps are exact.
+TWR_NOISE_GAIN = math.sqrt(0.375)
+
+
+@dataclass(frozen=True)
+class RadioModel:
+    range_noise_m: float = 0.05
+    outlier_prob: float = 0.02
+    outlier_bias_m: float = 0.5
+    loss_prob: float = 0.05
+    corrupt_prob: float = 0.0
+    clock_drift_ppm: float = 10.0           # each crystal's error, uniform in +-this
+    antenna_delay_ticks: int = 16436        # nominal TX and RX delay of a DW1000 (64 MHz PRF)
+    antenna_delay_spread_ticks: float = 0.0  # std of each device's deviation from nominal
+    mcu_latency_us: float = 150.0           # radio event -> next TX start (IRQ, SPI, engine)
+    mcu_jitter_us: float = 30.0
+    coherence_s: float = 0.003              # how long one NLOS draw holds for a link
+    phy: PhyMode = field(default_factory=PhyMode)
+
+    @property
+    def rx_jitter_ticks(self) -> float:
+        return self.range_noise_m / TWR_NOISE_GAIN / M_PER_TICK
+
+
+@dataclass(slots=True)
+class _OnAir:
+    src: "RadioNode"
+    frame: bytes          # with FCS
+    t_start: float
+    t_end: float
+    collided: bool = False
+
+
+@dataclass(slots=True)
+class _Incoming:
+    air: _OnAir
+    t_preamble: float     # first energy at the receiver
+    rx_ticks: float       # digital RMARKER time on the receiver's clock, before jitter
+
+
+class RadioNode:
+    """One DW1000 and its microcontroller: the RadioPort the C engine drives."""
+
+    def __init__(self, medium: "Medium", name: str, address: int, pan_id: int, clock: DeviceClock,
+                 position: Callable[[float], tuple[float, float, float]], tx_delay_ticks: float, rx_delay_ticks: float,
+                 programmed_delay_ticks: int = 0) -> None:
+        self.medium, self.name, self.address, self.pan_id = medium, name, address, pan_id
+        self.clock, self.position = clock, position
+        self.tx_delay_s = tx_delay_ticks / TICK_HZ
+        self.rx_delay_s = rx_delay_ticks / TICK_HZ
+        self.programmed_delay = programmed_delay_ticks
+        self.engine: object = None
+        self.on_delivered: Callable[[], None] | None = None  # observer, after each engine call
+        self.powered = True
+        self.rx_on = False
+        self.rx_on_since = 0.0
+        self.transmitting_until = -1.0
+        self.rx_buf: bytes | None = None
+        self.rx_ts = 0
+        self.tx_ts = 0
+        self._timer_at: int | None = None  # µs of the pending timer event
+        self._timer_gen = 0
+        self._deadline = NEVER              # what the engine last asked for
+        self.frames_sent = 0
+        self.frames_received = 0
+
+    # --- RadioPort (called by the C engine)
+    def tx_start(self, frame: bytes, flags: int) -> int:
+        loop = self.medium.loop
+        if not self.powered or self.transmitting_until > loop.now:
+            return ERR_RADIO
+        self.rx_on = False
+        latency = self.medium.mcu_latency_s()
+        self.medium.transmit(self, frame, loop.now + latency, bool(flags & RX_AFTER))
+        return 0
+
+    def rx_start(self) -> int:
+        if not self.powered:
+            return ERR_RADIO
+        if not self.rx_on:
+            self.rx_on = True
+            self.rx_on_since = self.medium.loop.now
+        return 0
+
+    def trx_off(self) -> None:
+        self.rx_on = False
+
+    def rx_frame(self) -> bytes | None:
+        return self.rx_buf
+
+    def tx_timestamp(self) -> int:
+        return self.tx_ts
+
+    def rx_timestamp(self) -> int:
+        return self.rx_ts
+
+    # --- engine plumbing
+    def deliver(self, event: RadioEvent) -> None:
+        if not self.powered or self.engine is None:
+            return
+        now = self.medium.loop.now
+        deadline = self.engine.on_event(event, round(now * 1e6))  # type: ignore[attr-defined]
+        if self.on_delivered is not None:
+            self.on_delivered()
+        self._deadline = deadline
+        # One pending timer per node at most: a later deadline waits for the pending one to
+        # fire and re-arm (engines push their deadline back on almost every event).
+        if deadline != NEVER and (self._timer_at is None or deadline < self._timer_at):
+            self._arm(deadline)
+
+    def _arm(self, deadline: int) -> None:
+        self._timer_at = deadline
+        self._timer_gen += 1
+        self.medium.loop.at(deadline * 1e-6, self._on_timer, self._timer_gen)
+
+    def _on_timer(self, generation: int) -> None:
+        if generation != self._timer_gen:
+            return
+        self._timer_at = None
+        deadline = self._deadline
+        if deadline == NEVER:
+            return
+        if deadline > round(self.medium.loop.now * 1e6):
+            self._arm(deadline)
+            return
+        self.deliver(RadioEvent.TIMEOUT)
+
+    def power(self, on: bool) -> None:
+        """Switch the node off (it neither hears nor sends) or back on (the firmware restarts)."""
+        if on == self.powered:
+            return
+        self.powered = on
+        self.rx_on = False
+        self._timer_gen += 1
+        self._timer_at = None
+        self._deadline = NEVER
+        if on:
+            self.deliver(RadioEvent.INIT)
+
+    # --- medium side
+    def _tx_done(self, rx_after: bool) -> None:
+        self.frames_sent += 1
+        if rx_after and self.powered:
+            self.rx_on = True
+            self.rx_on_since = self.medium.loop.now
+        self.deliver(RadioEvent.PACKET_SENT)
+
+    def _frame_end(self, rx: _Incoming) -> None:
+        if not self.powered or not self.rx_on or self.rx_on_since > rx.t_preamble or rx.air.collided:
+            return
+        self.rx_on = False  # the DW1000 leaves receive mode after a frame
+        outcome = self.medium.frame_outcome(rx.air.frame)
+        if outcome is None:  # preamble not detected: the radio saw nothing
+            self.rx_on = True
+            return
+        # An intact frame passes its FCS by construction; only altered ones need the check.
+        if outcome is not rx.air.frame and not fcs_check(outcome):
+            self.deliver(RadioEvent.RX_FAILED)
+            return
+        jitter = self.medium.normal() * self.medium.rx_jitter_ticks
+        self.rx_ts = (int(rx.rx_ticks + jitter) - self.programmed_delay) % WRAP
+        self.rx_buf = outcome[:-2]
+        self.frames_received += 1
+        self.deliver(RadioEvent.PACKET_RECEIVED)
+
+
+class Medium:
+    def __init__(self, loop: EventLoop, model: RadioModel, rng: random.Random) -> None:
+        self.loop, self.model, self.rng = loop, model, rng
+        self.rx_jitter_ticks = model.rx_jitter_ticks
+        # standard normals drawn in blocks: one numpy call per 4096 frames, not one per frame
+        self._normals = np.random.default_rng(rng.getrandbits(64))
+        self._block: list[float] = []
+        self.nodes: list[RadioNode] = []
+        self._by_address: dict[int, list[RadioNode]] = {}
+        self._nlos: dict[tuple[int, int], tuple[float, float]] = {}
+        self._on_air: list[_OnAir] = []
+        self.frames_on_air = 0
+        self.collisions = 0
+
+    def add(self, node: RadioNode) -> RadioNode:
+        self.nodes.append(node)
+        self._by_address.setdefault(node.address, []).append(node)
+        return node
+
+    def normal(self) -> float:
+        if not self._block:
+            self._block = self._normals.standard_normal(4096).tolist()
+        return self._block.pop()
+
+    def mcu_latency_s(self) -> float:
+        m = self.model
+        return max(10.0, m.mcu_latency_us + m.mcu_jitter_us * self.normal()) * 1e-6
+
+    def link_bias_m(self, a: int, b: int) -> float:
+        """Excess path of the a-b link now: NLOS blockage held for one coherence time."""
+        key = (a, b) if a < b else (b, a)
+        now = self.loop.now
+        drawn = self._nlos.get(key)
+        if drawn is None or now - drawn[0] > self.model.coherence_s:
+            bias = self.model.outlier_bias_m if self.rng.random() < self.model.outlier_prob else 0.0
+            drawn = (now, bias)
+            self._nlos[key] = drawn
+        return drawn[1]
+
+    def frame_outcome(self, on_air: bytes) -> bytes | None:
+        """What a receiver gets: None for a lost frame, the bytes (maybe with a flipped bit)."""
+        rng = self.rng
+        if rng.random() < self.model.loss_prob:
+            return None
+        if rng.random() < self.model.corrupt_prob:
+            bit = rng.randrange(8 * len(on_air))
+            corrupted = bytearray(on_air)
+            corrupted[bit // 8] ^= 1 << (bit % 8)
+            return bytes(corrupted)
+        return on_air
+
+    def transmit(self, src: RadioNode, frame: bytes, t_start: float, rx_after: bool) -> None:
+        phy = self.model.phy
+        on_air = fcs_append(frame)
+        duration = phy.air_time_s(len(on_air))
+        t_rmarker = t_start + phy.rmarker_s
+        src.tx_ts = (src.clock.ticks(t_rmarker) + src.programmed_delay) % WRAP
+        src.transmitting_until = t_start + duration
+        self.frames_on_air += 1
+        self.loop.at(t_start + duration, src._tx_done, rx_after)
+
+        air = _OnAir(src, on_air, t_start, t_start + duration)
+        live = [o for o in self._on_air if o.t_end > t_start]
+        for other in live:
+            if not other.collided:
+                self.collisions += 1
+            other.collided = air.collided = True
+        live.append(air)
+        self._on_air = live
+
+        if len(frame) < 7:
+            return
+        pan = frame[3] | frame[4] << 8
+        dst = frame[5] | frame[6] << 8
+        # The hardware frame filter: only frames for a node wake its microcontroller, so only
+        # they need a timestamp and an event.
+        targets = self.nodes if dst == ADDR_BROADCAST else self._by_address.get(dst, ())
+        if not targets:
+            return
+        p_src = src.position(t_start)
+        for node in targets:
+            if node is src or not node.powered or node.pan_id != pan:
+                continue
+            d = math.dist(node.position(t_start), p_src) + self.link_bias_m(src.address, node.address)
+            t_air = d / SPEED_OF_LIGHT_MPS
+            rx_digital = t_rmarker + src.tx_delay_s + t_air + node.rx_delay_s
+            rx = _Incoming(air, t_start + t_air, float(node.clock.ticks(rx_digital)))
+            self.loop.at(air.t_end + t_air, node._frame_end, rx)

@@ -1,0 +1,129 @@
+"""One simulated flight, start to score: the arena, the host pipeline on the simulated link,
+the recording, and the metrics (what `uwbloc sim` runs)."""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uwbloc.anchors import save_anchors
+from uwbloc.estimate.status import StatusEvent
+from uwbloc.pipeline.runner import HostPipeline
+from uwbloc.protocol import PROTO_VERSION
+from uwbloc.recording import Recorder
+from uwbloc.report import RunRecord, accuracy, table, timing
+from uwbloc.scenario import Scenario
+from uwbloc.truth import TruthCache
+
+from .arena import Arena, Ranging
+from .link import SimTransport
+
+
+class SimSession:
+    def __init__(self, scenario: Scenario, out: str | Path | None = None, quiet: bool = False) -> None:
+        self.scenario = scenario
+        self.quiet = quiet
+        self.arena = Arena(scenario.arena)
+        self.transport = SimTransport(self.arena, scenario.link, seed=scenario.arena.seed + 1)
+        self.recorder = None
+        if out is not None:
+            self.recorder = Recorder(out, {"source": "sim", "scenario": scenario.mapping,
+                                           "proto_version": PROTO_VERSION})
+            save_anchors(Path(out) / "anchors.yaml", scenario.anchors)
+            self.arena.crazyflie.on_ranging = self._record_ranging
+        self.pipeline = HostPipeline(self.transport, scenario.anchors, scenario.host, self.recorder,
+                                     on_event=self._print_event)
+        self.truth = TruthCache(self.arena.crazyflie.truth)
+        self.record = RunRecord()
+        self.wall_s = 0.0
+
+    def _record_ranging(self, r: Ranging) -> None:
+        assert self.recorder is not None
+        self.recorder.row("ranges.csv", (f"{r.t * 1e3:.3f}", r.anchor_id, f"{r.distance_mm / 1000:.3f}"))
+
+    def _print_event(self, ev: StatusEvent) -> None:
+        if not self.quiet:
+            print(f"t={ev.t:7.2f} s  {ev.message}", file=sys.stderr)
+
+    def run(self) -> dict[str, Any]:
+        from uwbloc.cli.progress import Progress
+
+        sc = self.scenario
+        progress = Progress("sim", sc.duration_s, enabled=not self.quiet)
+        wall0 = time.perf_counter()
+        try:
+            for pose in self.pipeline.run(sc.duration_s):
+                (pos, att) = self.truth.at(pose.t)
+                self.record.add(pose.t, pose.position, pose.status, pos)
+                if self.recorder is not None:
+                    self.recorder.row("truth.csv", (f"{pose.t * 1e3:.3f}", *(f"{x:.5f}" for x in pos),
+                                                    *(f"{x:.4f}" for x in att)))
+                progress.update(pose.t, f"{pose.t / max(time.perf_counter() - wall0, 1e-9):.0f}x real time")
+            self.wall_s = time.perf_counter() - wall0
+            progress.done()
+            metrics = self.metrics()
+        finally:
+            self.pipeline.close()
+        if self.recorder is not None:
+            self.recorder.write_json("metrics.json", metrics)
+        return metrics
+
+    def anchor_stats(self) -> dict[str, Any]:
+        """Per anchor: the deck's counters, and the error of its readings against truth."""
+        out: dict[str, Any] = {}
+        try:
+            pages = self.pipeline.poller.stats_pages()
+        except Exception:  # the deck's statistics are a bonus; the run stands without them
+            pages = []
+        cf = self.arena.crazyflie
+        by_anchor: dict[int, list[float]] = {}
+        positions = dict(zip(self.scenario.anchors.ids, self.scenario.anchors.positions))
+        for r in cf.rangings:
+            if r.distance_mm > 0:
+                true = float(np.linalg.norm(cf.trajectory.position(r.t) - positions[r.anchor_id]))
+                by_anchor.setdefault(r.anchor_id, []).append(r.distance_mm / 1000 - true)
+        host_corrections = self.pipeline.localizer.correction.counts \
+            if hasattr(self.pipeline.localizer.correction, "counts") else None
+        for page in pages:
+            for e in page.entries:
+                if e.anchor_id == 0:
+                    continue
+                err = np.asarray(by_anchor.get(e.anchor_id, []))
+                inl = err[np.abs(err) < 0.3] if err.size else err
+                corrected = e.corrections
+                if host_corrections is not None:
+                    corrected += int(host_corrections[self.scenario.anchors.ids.index(e.anchor_id)])
+                out[str(e.anchor_id)] = {
+                    "rangings": e.rangings,
+                    "bad_readings": e.failures,
+                    "success_rate": 1 - e.failures / e.rangings if e.rangings else None,
+                    "corrected": corrected,
+                    "bias_m": float(inl.mean()) if inl.size else None,
+                    "std_m": float(inl.std()) if inl.size else None,
+                    "outlier_share": float(np.mean(np.abs(err) >= 0.3)) if err.size else None,
+                }
+        return out
+
+    def metrics(self) -> dict[str, Any]:
+        sc = self.scenario
+        st, ps = self.pipeline.stats, self.pipeline.poller.stats
+        m: dict[str, Any] = {"source": sc.source, "duration_s": sc.duration_s, "seed": sc.arena.seed,
+                             "poses": st.poses, "ok_poses": st.ok_poses}
+        m.update(accuracy(self.record, sc.anchors, sc.arena.radio.range_noise_m or 1e-3))
+        m.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
+        m["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
+                     "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
+        m["anchors"] = self.anchor_stats()
+        m["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
+                       for e in self.pipeline.events]
+        m["status"] = {s: self.record.status.count(s) for s in sorted(set(self.record.status))}
+        m["sim_speed_x"] = sc.duration_s / self.wall_s if self.wall_s > 0 else None
+        m["frames"] = {"on_air": self.arena.medium.frames_on_air, "collisions": self.arena.medium.collisions}
+        return m
+
+    def summary(self, metrics: dict[str, Any]) -> str:
+        return table(metrics, f"uwbloc sim: {self.scenario.source}, {self.scenario.duration_s:.1f} s simulated "
+                              f"in {self.wall_s:.1f} s")
