@@ -156,6 +156,11 @@ class TagEngine:
         _check(n, "app_server_handle")
         return ffi.buffer(self._reply, n)[:]
 
+    def table_update(self, index: int, distance_mm: int, now_us: int) -> None:
+        """Put one ranging result into the distance table, as the engine does after an exchange
+        (0 = failed). For replaying logged rangings through the onboard table."""
+        _check(lib.dist_table_update(ffi.addressof(self.ctx.table), index, distance_mm, now_us), "dist_table_update")
+
     def entries(self) -> list[TableEntry]:
         t = self.ctx.table
         return [TableEntry(e.anchor_id, e.value_mm, e.flags, e.success_us, e.rangings,
