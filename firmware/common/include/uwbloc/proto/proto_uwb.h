@@ -1,0 +1,624 @@
+/* Generated from protocol/uwbloc.yaml by protocol/generate.py — do not edit. */
+/* Link uwb: IEEE 802.15.4 data frames between DW1000 radios; the radio appends a 2-byte FCS (CRC-16/KERMIT) */
+#ifndef UWBLOC_PROTO_UWB_H
+#define UWBLOC_PROTO_UWB_H
+
+#include "uwbloc/proto/proto_common.h"
+
+#define PROTO_UWB_MAX_SIZE 125 /* largest message the link carries */
+#define PROTO_UWB_LARGEST_SIZE 26 /* largest message defined */
+#define PROTO_UWB_HEADER_SIZE 9
+#define PROTO_UWB_TYPE_OFFSET 9
+#define PROTO_UWB_TRAILER_SIZE 2 /* fcs: kermit, not counted in message sizes */
+
+/* uwb_ping (10 bytes): tag -> anchor: starts a ranging (tag stamps T1, anchor T2)
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 1
+ */
+#define PROTO_UWB_PING_ID 1 /* PROTO_UWB_TYPE_PING */
+#define PROTO_UWB_PING_SIZE 10
+#define PROTO_UWB_PING_FINGERPRINT 0x62f2cecdu
+#define PROTO_UWB_PING_CRC_EXTRA 0x93u
+struct proto_uwb_ping {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+};
+
+static inline int proto_uwb_ping_check(const struct proto_uwb_ping *m)
+{
+	(void)m;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_PING_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_ping_encode(const struct proto_uwb_ping *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_PING_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_ping_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 1); /* type */
+	return PROTO_UWB_PING_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_ping_decode(struct proto_uwb_ping *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_ping t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_PING_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_PING_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_PING_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* uwb_answer (10 bytes): anchor -> tag (anchor stamps T3, tag T4)
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 2
+ */
+#define PROTO_UWB_ANSWER_ID 2 /* PROTO_UWB_TYPE_ANSWER */
+#define PROTO_UWB_ANSWER_SIZE 10
+#define PROTO_UWB_ANSWER_FINGERPRINT 0xb78c371eu
+#define PROTO_UWB_ANSWER_CRC_EXTRA 0x12u
+struct proto_uwb_answer {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+};
+
+static inline int proto_uwb_answer_check(const struct proto_uwb_answer *m)
+{
+	(void)m;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_ANSWER_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_answer_encode(const struct proto_uwb_answer *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_ANSWER_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_answer_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 2); /* type */
+	return PROTO_UWB_ANSWER_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_answer_decode(struct proto_uwb_answer *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_answer t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_ANSWER_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_ANSWER_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_ANSWER_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* uwb_final (10 bytes): tag -> anchor (tag stamps T5, anchor T6)
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 3
+ */
+#define PROTO_UWB_FINAL_ID 3 /* PROTO_UWB_TYPE_FINAL */
+#define PROTO_UWB_FINAL_SIZE 10
+#define PROTO_UWB_FINAL_FINGERPRINT 0x55b401f1u
+#define PROTO_UWB_FINAL_CRC_EXTRA 0x11u
+struct proto_uwb_final {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+};
+
+static inline int proto_uwb_final_check(const struct proto_uwb_final *m)
+{
+	(void)m;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_FINAL_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_final_encode(const struct proto_uwb_final *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_FINAL_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_final_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 3); /* type */
+	return PROTO_UWB_FINAL_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_final_decode(struct proto_uwb_final *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_final t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_FINAL_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_FINAL_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_FINAL_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* uwb_report (26 bytes): anchor -> tag: the anchor's two intervals (seed fig. 2.1b)
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 4
+ *   10   8  treply1: u64
+ *   18   8  tround2: u64
+ */
+#define PROTO_UWB_REPORT_ID 4 /* PROTO_UWB_TYPE_REPORT */
+#define PROTO_UWB_REPORT_SIZE 26
+#define PROTO_UWB_REPORT_FINGERPRINT 0x1e960c26u
+#define PROTO_UWB_REPORT_CRC_EXTRA 0xa2u
+#define PROTO_UWB_REPORT_OFFSET_TREPLY1 10
+#define PROTO_UWB_REPORT_OFFSET_TROUND2 18
+struct proto_uwb_report {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+	uint64_t treply1; /* T3 - T2 in ticks (mod 2^40) */
+	uint64_t tround2; /* T6 - T3 in ticks (mod 2^40) */
+};
+
+static inline int proto_uwb_report_check(const struct proto_uwb_report *m)
+{
+	(void)m;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_REPORT_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_report_encode(const struct proto_uwb_report *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_REPORT_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_report_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 4); /* type */
+	proto_put_u64(p + 10, m->treply1);
+	proto_put_u64(p + 18, m->tround2);
+	return PROTO_UWB_REPORT_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_report_decode(struct proto_uwb_report *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_report t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_REPORT_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_REPORT_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_REPORT_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	t.treply1 = proto_get_u64(p + 10);
+	t.tround2 = proto_get_u64(p + 18);
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* uwb_localize (18 bytes): token: the receiving anchor ranges every other anchor in the mask, then passes the token on
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 16
+ *   10   1  session: u8
+ *   11   1  rangings: u8 in 1..255
+ *   12   2  anchor_mask: u16
+ *   14   2  done_mask: u16
+ *   16   2  base_addr: u16
+ */
+#define PROTO_UWB_LOCALIZE_ID 16 /* PROTO_UWB_TYPE_LOCALIZE */
+#define PROTO_UWB_LOCALIZE_SIZE 18
+#define PROTO_UWB_LOCALIZE_FINGERPRINT 0x460d568cu
+#define PROTO_UWB_LOCALIZE_CRC_EXTRA 0x91u
+#define PROTO_UWB_LOCALIZE_OFFSET_SESSION 10
+#define PROTO_UWB_LOCALIZE_OFFSET_RANGINGS 11
+#define PROTO_UWB_LOCALIZE_OFFSET_ANCHOR_MASK 12
+#define PROTO_UWB_LOCALIZE_OFFSET_DONE_MASK 14
+#define PROTO_UWB_LOCALIZE_OFFSET_BASE_ADDR 16
+struct proto_uwb_localize {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+	uint8_t session;
+	uint8_t rangings; /* rangings per anchor pair */
+	uint16_t anchor_mask; /* bit (id - 1) set for every anchor taking part */
+	uint16_t done_mask; /* anchors that already held the token */
+	uint16_t base_addr; /* where distance reports go */
+};
+
+static inline int proto_uwb_localize_check(const struct proto_uwb_localize *m)
+{
+	if (m->rangings < 1)
+		return UWBLOC_ERR_RANGE;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_LOCALIZE_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_localize_encode(const struct proto_uwb_localize *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_LOCALIZE_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_localize_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 16); /* type */
+	proto_put_u8(p + 10, m->session);
+	proto_put_u8(p + 11, m->rangings);
+	proto_put_u16(p + 12, m->anchor_mask);
+	proto_put_u16(p + 14, m->done_mask);
+	proto_put_u16(p + 16, m->base_addr);
+	return PROTO_UWB_LOCALIZE_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_localize_decode(struct proto_uwb_localize *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_localize t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_LOCALIZE_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_LOCALIZE_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_LOCALIZE_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	t.session = proto_get_u8(p + 10);
+	t.rangings = proto_get_u8(p + 11);
+	t.anchor_mask = proto_get_u16(p + 12);
+	t.done_mask = proto_get_u16(p + 14);
+	t.base_addr = proto_get_u16(p + 16);
+	if (proto_uwb_localize_check(&t) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* uwb_localize_ack (11 bytes): anchor -> sender of the token: token taken
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 17
+ *   10   1  session: u8
+ */
+#define PROTO_UWB_LOCALIZE_ACK_ID 17 /* PROTO_UWB_TYPE_LOCALIZE_ACK */
+#define PROTO_UWB_LOCALIZE_ACK_SIZE 11
+#define PROTO_UWB_LOCALIZE_ACK_FINGERPRINT 0xe96cc1f3u
+#define PROTO_UWB_LOCALIZE_ACK_CRC_EXTRA 0xb7u
+#define PROTO_UWB_LOCALIZE_ACK_OFFSET_SESSION 10
+struct proto_uwb_localize_ack {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+	uint8_t session;
+};
+
+static inline int proto_uwb_localize_ack_check(const struct proto_uwb_localize_ack *m)
+{
+	(void)m;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_LOCALIZE_ACK_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_localize_ack_encode(const struct proto_uwb_localize_ack *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_LOCALIZE_ACK_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_localize_ack_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 17); /* type */
+	proto_put_u8(p + 10, m->session);
+	return PROTO_UWB_LOCALIZE_ACK_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_localize_ack_decode(struct proto_uwb_localize_ack *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_localize_ack t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_LOCALIZE_ACK_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_LOCALIZE_ACK_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_LOCALIZE_ACK_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	t.session = proto_get_u8(p + 10);
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* uwb_anchor_range (18 bytes): anchor -> base station: one anchor-to-anchor ranging
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 18
+ *   10   1  session: u8
+ *   11   1  initiator: u8 in 1..16
+ *   12   1  responder: u8 in 1..16
+ *   13   1  index: u8
+ *   14   4  distance_mm: i32
+ */
+#define PROTO_UWB_ANCHOR_RANGE_ID 18 /* PROTO_UWB_TYPE_ANCHOR_RANGE */
+#define PROTO_UWB_ANCHOR_RANGE_SIZE 18
+#define PROTO_UWB_ANCHOR_RANGE_FINGERPRINT 0x473d39cbu
+#define PROTO_UWB_ANCHOR_RANGE_CRC_EXTRA 0x88u
+#define PROTO_UWB_ANCHOR_RANGE_OFFSET_SESSION 10
+#define PROTO_UWB_ANCHOR_RANGE_OFFSET_INITIATOR 11
+#define PROTO_UWB_ANCHOR_RANGE_OFFSET_RESPONDER 12
+#define PROTO_UWB_ANCHOR_RANGE_OFFSET_INDEX 13
+#define PROTO_UWB_ANCHOR_RANGE_OFFSET_DISTANCE_MM 14
+struct proto_uwb_anchor_range {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+	uint8_t session;
+	uint8_t initiator;
+	uint8_t responder;
+	uint8_t index; /* ranging number within the pair */
+	int32_t distance_mm; /* 0 = failed ranging */
+};
+
+static inline int proto_uwb_anchor_range_check(const struct proto_uwb_anchor_range *m)
+{
+	if (m->initiator < 1 || m->initiator > 16)
+		return UWBLOC_ERR_RANGE;
+	if (m->responder < 1 || m->responder > 16)
+		return UWBLOC_ERR_RANGE;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_ANCHOR_RANGE_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_anchor_range_encode(const struct proto_uwb_anchor_range *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_ANCHOR_RANGE_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_anchor_range_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 18); /* type */
+	proto_put_u8(p + 10, m->session);
+	proto_put_u8(p + 11, m->initiator);
+	proto_put_u8(p + 12, m->responder);
+	proto_put_u8(p + 13, m->index);
+	proto_put_i32(p + 14, m->distance_mm);
+	return PROTO_UWB_ANCHOR_RANGE_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_anchor_range_decode(struct proto_uwb_anchor_range *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_anchor_range t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_ANCHOR_RANGE_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_ANCHOR_RANGE_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_ANCHOR_RANGE_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	t.session = proto_get_u8(p + 10);
+	t.initiator = proto_get_u8(p + 11);
+	t.responder = proto_get_u8(p + 12);
+	t.index = proto_get_u8(p + 13);
+	t.distance_mm = proto_get_i32(p + 14);
+	if (proto_uwb_anchor_range_check(&t) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* uwb_localize_done (16 bytes): anchor -> base station: this anchor finished its turn
+ *    0   9  hdr: mac_header
+ *    9   1  type: u8 = 19
+ *   10   1  session: u8
+ *   11   1  anchor: u8 in 1..16
+ *   12   2  answered_mask: u16
+ *   14   2  missing_mask: u16
+ */
+#define PROTO_UWB_LOCALIZE_DONE_ID 19 /* PROTO_UWB_TYPE_LOCALIZE_DONE */
+#define PROTO_UWB_LOCALIZE_DONE_SIZE 16
+#define PROTO_UWB_LOCALIZE_DONE_FINGERPRINT 0xe364012bu
+#define PROTO_UWB_LOCALIZE_DONE_CRC_EXTRA 0xadu
+#define PROTO_UWB_LOCALIZE_DONE_OFFSET_SESSION 10
+#define PROTO_UWB_LOCALIZE_DONE_OFFSET_ANCHOR 11
+#define PROTO_UWB_LOCALIZE_DONE_OFFSET_ANSWERED_MASK 12
+#define PROTO_UWB_LOCALIZE_DONE_OFFSET_MISSING_MASK 14
+struct proto_uwb_localize_done {
+	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
+	uint8_t session;
+	uint8_t anchor;
+	uint16_t answered_mask; /* anchors that answered at least one ranging */
+	uint16_t missing_mask; /* anchors that never answered */
+};
+
+static inline int proto_uwb_localize_done_check(const struct proto_uwb_localize_done *m)
+{
+	if (m->anchor < 1 || m->anchor > 16)
+		return UWBLOC_ERR_RANGE;
+	return UWBLOC_OK;
+}
+
+/* Returns PROTO_UWB_LOCALIZE_DONE_SIZE, or UWBLOC_ERR_ARG, UWBLOC_ERR_NOSPACE, UWBLOC_ERR_RANGE (nothing written). */
+static inline int proto_uwb_localize_done_encode(const struct proto_uwb_localize_done *m, uint8_t *buf, size_t cap)
+{
+	uint8_t *p = buf;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (cap < PROTO_UWB_LOCALIZE_DONE_SIZE)
+		return UWBLOC_ERR_NOSPACE;
+	if (proto_uwb_localize_done_check(m) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	proto_mac_header_put(&m->hdr, p + 0);
+	proto_put_u8(p + 9, 19); /* type */
+	proto_put_u8(p + 10, m->session);
+	proto_put_u8(p + 11, m->anchor);
+	proto_put_u16(p + 12, m->answered_mask);
+	proto_put_u16(p + 14, m->missing_mask);
+	return PROTO_UWB_LOCALIZE_DONE_SIZE;
+}
+
+/* Returns 0, or UWBLOC_ERR_ARG, UWBLOC_ERR_SHORT, UWBLOC_ERR_TYPE, UWBLOC_ERR_LONG,
+ * UWBLOC_ERR_RANGE (checked in that order; *m is written only on success). */
+static inline int proto_uwb_localize_done_decode(struct proto_uwb_localize_done *m, const uint8_t *buf, size_t len)
+{
+	const uint8_t *p = buf;
+	struct proto_uwb_localize_done t;
+	if (m == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	if (proto_get_u8(p + 9) != PROTO_UWB_LOCALIZE_DONE_ID)
+		return UWBLOC_ERR_TYPE;
+	if (len < PROTO_UWB_LOCALIZE_DONE_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (len > PROTO_UWB_LOCALIZE_DONE_SIZE)
+		return UWBLOC_ERR_LONG;
+	if (proto_mac_header_get(&t.hdr, p + 0) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	t.session = proto_get_u8(p + 10);
+	t.anchor = proto_get_u8(p + 11);
+	t.answered_mask = proto_get_u16(p + 12);
+	t.missing_mask = proto_get_u16(p + 14);
+	if (proto_uwb_localize_done_check(&t) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	*m = t;
+	return UWBLOC_OK;
+}
+
+/* The type byte of a uwb message, or UWBLOC_ERR_SHORT / UWBLOC_ERR_ARG. */
+static inline int proto_uwb_peek_type(const uint8_t *buf, size_t len)
+{
+	if (buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < 10)
+		return UWBLOC_ERR_SHORT;
+	return buf[PROTO_UWB_TYPE_OFFSET];
+}
+
+/* The mac_header of a uwb frame: 0, or UWBLOC_ERR_ARG / _SHORT / _RANGE. */
+static inline int proto_uwb_peek_header(struct proto_mac_header *h, const uint8_t *buf, size_t len)
+{
+	struct proto_mac_header t;
+	if (h == NULL || buf == NULL)
+		return UWBLOC_ERR_ARG;
+	if (len < PROTO_MAC_HEADER_SIZE)
+		return UWBLOC_ERR_SHORT;
+	if (proto_mac_header_get(&t, buf) != UWBLOC_OK)
+		return UWBLOC_ERR_RANGE;
+	*h = t;
+	return UWBLOC_OK;
+}
+
+/* The encoded size of a uwb message type, or UWBLOC_ERR_TYPE. */
+static inline int proto_uwb_message_size(uint8_t type)
+{
+	switch (type) {
+	case PROTO_UWB_PING_ID:
+		return PROTO_UWB_PING_SIZE;
+	case PROTO_UWB_ANSWER_ID:
+		return PROTO_UWB_ANSWER_SIZE;
+	case PROTO_UWB_FINAL_ID:
+		return PROTO_UWB_FINAL_SIZE;
+	case PROTO_UWB_REPORT_ID:
+		return PROTO_UWB_REPORT_SIZE;
+	case PROTO_UWB_LOCALIZE_ID:
+		return PROTO_UWB_LOCALIZE_SIZE;
+	case PROTO_UWB_LOCALIZE_ACK_ID:
+		return PROTO_UWB_LOCALIZE_ACK_SIZE;
+	case PROTO_UWB_ANCHOR_RANGE_ID:
+		return PROTO_UWB_ANCHOR_RANGE_SIZE;
+	case PROTO_UWB_LOCALIZE_DONE_ID:
+		return PROTO_UWB_LOCALIZE_DONE_SIZE;
+	default:
+		return UWBLOC_ERR_TYPE;
+	}
+}
+
+/* The crc_extra byte of a uwb message type, or UWBLOC_ERR_TYPE. */
+static inline int proto_uwb_crc_extra(uint8_t type)
+{
+	switch (type) {
+	case PROTO_UWB_PING_ID:
+		return PROTO_UWB_PING_CRC_EXTRA;
+	case PROTO_UWB_ANSWER_ID:
+		return PROTO_UWB_ANSWER_CRC_EXTRA;
+	case PROTO_UWB_FINAL_ID:
+		return PROTO_UWB_FINAL_CRC_EXTRA;
+	case PROTO_UWB_REPORT_ID:
+		return PROTO_UWB_REPORT_CRC_EXTRA;
+	case PROTO_UWB_LOCALIZE_ID:
+		return PROTO_UWB_LOCALIZE_CRC_EXTRA;
+	case PROTO_UWB_LOCALIZE_ACK_ID:
+		return PROTO_UWB_LOCALIZE_ACK_CRC_EXTRA;
+	case PROTO_UWB_ANCHOR_RANGE_ID:
+		return PROTO_UWB_ANCHOR_RANGE_CRC_EXTRA;
+	case PROTO_UWB_LOCALIZE_DONE_ID:
+		return PROTO_UWB_LOCALIZE_DONE_CRC_EXTRA;
+	default:
+		return UWBLOC_ERR_TYPE;
+	}
+}
+
+#endif

@@ -1,0 +1,1545 @@
+# Generated from protocol/uwbloc.yaml by protocol/generate.py — do not edit.
+"""uwbloc wire protocol version 1: constants, enums and one frozen dataclass per
+message, with encode()/decode() over compiled construct Structs. Every bad input raises
+ProtocolError, whose .code matches the C decoders' return value for the same bytes."""
+from __future__ import annotations
+
+import struct as _struct
+from dataclasses import dataclass
+from enum import IntEnum, IntFlag
+from typing import Any, ClassVar, Sequence, Union
+
+from construct import (
+    Array,
+    ConstructError,
+    Float32l,
+    Int16sl,
+    Int16ul,
+    Int32sl,
+    Int32ul,
+    Int64ul,
+    Int8ul,
+    Struct,
+)
+
+PROTO_VERSION = 1
+SPEC_HASH = 0x5a217efd
+
+TICK_HZ = 63897600000  # DW1000 time base, 128 x 499.2 MHz (one tick = 15.650040 ps)
+TIMESTAMP_BITS = 40  # DW1000 timestamps wrap every 2^40 ticks (17.2074 s)
+SPEED_OF_LIGHT_MPS = 299702547  # radio propagation speed in air, Decawave's value
+MAX_ANCHORS = 16  # anchors one tag or one calibration run can handle
+DISTANCES_PER_PAGE = 6  # anchor entries in one app_distances reply
+STATS_PER_PAGE = 2  # anchor entries in one app_stats reply
+PAN_ID = 0xDECA  # default 802.15.4 PAN id of an uwbloc network
+ADDR_BROADCAST = 0xFFFF  # 802.15.4 broadcast short address
+ADDR_BASE_STATION = 0xFE  # short address of the base station; anchors use their id (1-16)
+ADDR_TAG_BASE = 0x100  # tags use ADDR_TAG_BASE + n
+FRAME_CONTROL_DATA = 0x8841  # 802.15.4 data frame, PAN id compression, 16-bit dst and src
+
+
+class ErrorCode(IntEnum):
+    """Error codes shared with the C core (negative return values)."""
+
+    OK = 0  # success
+    SHORT = -1  # input shorter than the message
+    LONG = -2  # input longer than the message
+    TYPE = -3  # type byte names another message
+    RANGE = -4  # a field value is out of its range, not an enum member, or not its constant
+    NOSPACE = -5  # output buffer too small
+    CRC = -6  # checksum mismatch
+    FRAMING = -7  # malformed COBS frame
+    ARG = -8  # invalid argument
+    STATE = -9  # operation not allowed in the current state
+    RADIO = -10  # the radio refused or failed an operation
+    TIMEOUT = -11  # no answer in time
+    OVERFLOW = -12  # an interval is too long for exact 64-bit TWR arithmetic
+    HW = -13  # hardware did not respond as expected (e.g. wrong device id)
+
+class ProtocolError(ValueError):
+    """Bad bytes or bad field values; the only exception encode/decode raise for bad input.
+    `code` is the ErrorCode a C decoder returns for the same input."""
+
+    def __init__(self, code: ErrorCode, message: str) -> None:
+        super().__init__(f"{message} [{code.name}]")
+        self.code = code
+
+
+def _as_bytes(data: object, what: str) -> bytes:
+    if isinstance(data, bytes):
+        return data
+    if isinstance(data, (bytearray, memoryview)):
+        return bytes(data)
+    raise ProtocolError(ErrorCode.ARG, f"{what}: expected bytes, got {type(data).__name__}")
+
+
+def _frame(data: object, cls: Any) -> bytes:
+    """Length and type checks, in the C decoders' order: SHORT, TYPE, SHORT/LONG."""
+    if type(data) is not bytes:
+        data = _as_bytes(data, cls.__name__)
+    n = len(data)
+    t = cls.TYPE_OFFSET
+    if n <= t:
+        raise ProtocolError(ErrorCode.SHORT, f"{cls.__name__}: {n} bytes, needs {cls.SIZE}")
+    if data[t] != cls.ID:
+        raise ProtocolError(ErrorCode.TYPE, f"{cls.__name__}: type byte 0x{data[t]:02x}, expected 0x{cls.ID:02x}")
+    if n != cls.SIZE:
+        code = ErrorCode.SHORT if n < cls.SIZE else ErrorCode.LONG
+        raise ProtocolError(code, f"{cls.__name__}: {n} bytes, needs {cls.SIZE}")
+    return data
+
+
+def _range_error(what: str, value: object, rule: str) -> ProtocolError:
+    return ProtocolError(ErrorCode.RANGE, f"{what} = {value!r}: {rule}")
+
+
+# Encoding: accept what the field can hold, refuse everything else with ProtocolError.
+
+def _int(v: object, lo: int, hi: int, what: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):  # bool is an int, but never a field value
+        raise ProtocolError(ErrorCode.ARG, f"{what}: expected int, got {type(v).__name__}")
+    n = int(v)  # IntEnum/IntFlag members become plain ints
+    if not lo <= n <= hi:
+        raise _range_error(what, n, f"outside {lo}..{hi}")
+    return n
+
+
+def _enum(v: object, members: frozenset[int], enum: str, what: str) -> int:
+    n = _int(v, -(1 << 63), (1 << 64) - 1, what)
+    if n not in members:
+        raise _range_error(what, n, f"not a member of {enum}")
+    return n
+
+
+def _flags(v: object, mask: int, flags: str, what: str) -> int:
+    n = _int(v, 0, (1 << 64) - 1, what)
+    if n & ~mask:
+        raise _range_error(what, n, f"bits outside {flags} (0x{mask:x})")
+    return n
+
+
+def _float(v: object, lo: float | None, hi: float | None, packer: _struct.Struct, what: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ProtocolError(ErrorCode.ARG, f"{what}: expected float, got {type(v).__name__}")
+    try:
+        x = float(v)
+        packer.pack(x)  # refuses finite values the format cannot hold
+    except (OverflowError, _struct.error):
+        raise _range_error(what, v, "does not fit the float format") from None
+    # Written so that NaN fails a declared bound, as in C.
+    if (lo is not None and not x >= lo) or (hi is not None and not x <= hi):
+        raise _range_error(what, v, f"outside {lo}..{hi}")
+    return x
+
+
+def _seq(v: Any, n: int, what: str) -> Sequence[Any]:
+    if not isinstance(v, (tuple, list)):
+        raise ProtocolError(ErrorCode.ARG, f"{what}: expected a tuple of {n}, got {type(v).__name__}")
+    if len(v) != n:
+        raise ProtocolError(ErrorCode.ARG, f"{what}: expected {n} items, got {len(v)}")
+    return v
+
+
+def _obj(v: Any, cls: Any, what: str) -> Any:
+    if not isinstance(v, cls):
+        raise ProtocolError(ErrorCode.ARG, f"{what}: expected {cls.__name__}, got {type(v).__name__}")
+    return v
+
+
+def _build(cs: Any, obj: dict[str, Any], what: str) -> bytes:
+    try:
+        return bytes(cs.build(obj))
+    except (ConstructError, _struct.error, OverflowError, TypeError, ValueError) as exc:
+        raise ProtocolError(ErrorCode.RANGE, f"{what}: {exc}") from None
+
+
+def _parse(cs: Any, data: bytes, what: str) -> Any:
+    try:
+        return cs.parse(data)
+    except ConstructError as exc:  # unreachable after _frame(); kept so nothing else escapes
+        raise ProtocolError(ErrorCode.SHORT, f"{what}: {exc}") from None
+
+
+# Decoding: construct has produced ints/floats of the right width; check the spec's rules.
+
+def _dec_range(v: Any, lo: Any, hi: Any, what: str) -> Any:
+    if not (v >= lo and v <= hi):  # NaN fails
+        raise _range_error(what, v, f"outside {lo}..{hi}")
+    return v
+
+
+def _dec_min(v: Any, lo: Any, what: str) -> Any:
+    if not v >= lo:
+        raise _range_error(what, v, f"below {lo}")
+    return v
+
+
+def _dec_max(v: Any, hi: Any, what: str) -> Any:
+    if not v <= hi:
+        raise _range_error(what, v, f"above {hi}")
+    return v
+
+
+def _dec_enum(v: int, by_value: dict[int, Any], enum: str, what: str) -> Any:
+    e = by_value.get(v)
+    if e is None:
+        raise _range_error(what, v, f"not a member of {enum}")
+    return e
+
+
+def _dec_flags(v: int, cls: Any, mask: int, cache: dict[int, Any], what: str) -> Any:
+    f = cache.get(v)
+    if f is None:
+        if v & ~mask:
+            raise _range_error(what, v, f"bits outside {cls.__name__} (0x{mask:x})")
+        f = cache[v] = cls(v)
+    return f
+
+
+def _dec_const(v: int, const: int, what: str) -> None:
+    if v != const:
+        raise _range_error(what, v, f"must be 0x{const:x}")
+
+
+class UwbType(IntEnum):
+    """payload type of an UWB frame; a reply has type = request type + 1 (seed 2.1.1)"""
+
+    PING = 1
+    ANSWER = 2
+    FINAL = 3
+    REPORT = 4
+    LOCALIZE = 16
+    LOCALIZE_ACK = 17
+    ANCHOR_RANGE = 18
+    LOCALIZE_DONE = 19
+
+
+_UWB_TYPE_VALUES = frozenset(int(v) for v in UwbType)
+_UWB_TYPE_BY_VALUE = {int(v): v for v in UwbType}
+
+
+class AppType(IntEnum):
+    """first byte of a Crazyradio app-channel packet"""
+
+    POLL = 0x01
+    CONFIG_SET = 0x02
+    DISTANCES = 0x81
+    ATTITUDE = 0x82
+    STATS = 0x83
+    CONFIG = 0x84
+    ERROR = 0xEE
+
+
+_APP_TYPE_VALUES = frozenset(int(v) for v in AppType)
+_APP_TYPE_BY_VALUE = {int(v): v for v in AppType}
+
+
+class PollKind(IntEnum):
+    """what a poll request asks for"""
+
+    DISTANCES = 1
+    ATTITUDE = 2
+    STATS = 3
+    CONFIG = 4
+
+
+_POLL_KIND_VALUES = frozenset(int(v) for v in PollKind)
+_POLL_KIND_BY_VALUE = {int(v): v for v in PollKind}
+
+
+class SerialType(IntEnum):
+    """first byte of a base-station serial frame (inside COBS, before the CRC)"""
+
+    START_LOCALIZE = 0x01
+    STATUS_REQUEST = 0x02
+    ANCHOR_RANGE = 0x81
+    LOCALIZE_DONE = 0x82
+    STATUS = 0x83
+    ERROR = 0xEE
+
+
+_SERIAL_TYPE_VALUES = frozenset(int(v) for v in SerialType)
+_SERIAL_TYPE_BY_VALUE = {int(v): v for v in SerialType}
+
+
+class BaseState(IntEnum):
+    """state of the base station"""
+
+    IDLE = 0
+    LOCALIZING = 1
+    FAULT = 2
+
+
+_BASE_STATE_VALUES = frozenset(int(v) for v in BaseState)
+_BASE_STATE_BY_VALUE = {int(v): v for v in BaseState}
+
+
+class DistFlag(IntFlag):
+    """status of one anchor's entry in the onboard distance table"""
+
+    VALID = 0x01  # the entry holds a distance (some ranging has succeeded)
+    FRESH = 0x02  # a ranging succeeded since the previous poll
+    REPLACED = 0x04  # the latest ranging failed; the value is the last valid one (seed 5.3.2)
+    CORRECTED = 0x08  # the latest value was limited by the eq. 5.2 threshold correction
+    STALE = 0x10  # no successful ranging within the table's stale time
+
+
+DIST_FLAG_ALL = 0x1f
+_DIST_FLAG_CACHE: dict[int, DistFlag] = {}
+
+
+@dataclass(frozen=True)
+class LinkInfo:
+    name: str
+    max_size: int
+    header_size: int
+    type_offset: int
+    largest_size: int
+    trailer_size: int
+    trailer_crc: str | None
+
+
+LINKS: dict[str, LinkInfo] = {
+    'uwb': LinkInfo('uwb', 125, 9, 9, 26, 2, 'kermit'),
+    'app': LinkInfo('app', 30, 0, 0, 30, 0, None),
+    'serial': LinkInfo('serial', 64, 0, 0, 24, 2, 'crc-ccitt-false'),
+}
+
+_PACK_F32 = _struct.Struct('<f')
+_PACK_F64 = _struct.Struct('<d')
+
+
+_CS_MAC_HEADER = Struct(
+    'frame_control' / Int16ul,
+    'seq' / Int8ul,
+    'pan_id' / Int16ul,
+    'dst' / Int16ul,
+    'src' / Int16ul,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class MacHeader:
+    """802.15.4 MAC header with 16-bit addresses and PAN id compression (9 bytes)."""
+
+    seq: int = 0  # ranging sequence number; replies echo it
+    pan_id: int = 0
+    dst: int = 0
+    src: int = 0
+
+    SIZE: ClassVar[int] = 9
+    NAME: ClassVar[str] = 'mac_header'
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'frame_control': 34881,
+            'seq': _int(self.seq, 0, 255, where + '.seq'),
+            'pan_id': _int(self.pan_id, 0, 65535, where + '.pan_id'),
+            'dst': _int(self.dst, 0, 65535, where + '.dst'),
+            'src': _int(self.src, 0, 65535, where + '.src'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> MacHeader:
+        _dec_const(c['frame_control'], 0x8841, 'MacHeader.frame_control')
+        return cls(c['seq'], c['pan_id'], c['dst'], c['src'])
+
+
+_CS_DISTANCE_ENTRY = Struct(
+    'distance_mm' / Int16ul,
+    'flags' / Int8ul,
+    'age_ms' / Int8ul,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class DistanceEntry:
+    """distance_entry (4 bytes)."""
+
+    distance_mm: int = 0  # 0 = no value yet; saturates at 65535
+    flags: DistFlag = DistFlag(0)
+    age_ms: int = 0  # time since this anchor's last successful ranging, saturating at 255
+
+    SIZE: ClassVar[int] = 4
+    NAME: ClassVar[str] = 'distance_entry'
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'distance_mm': _int(self.distance_mm, 0, 65535, where + '.distance_mm'),
+            'flags': _flags(self.flags, 0x1f, 'DistFlag', where + '.flags'),
+            'age_ms': _int(self.age_ms, 0, 255, where + '.age_ms'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> DistanceEntry:
+        return cls(
+            c['distance_mm'],
+            _dec_flags(c['flags'], DistFlag, 0x1f, _DIST_FLAG_CACHE, 'DistanceEntry.flags'),
+            c['age_ms'],
+        )
+
+
+_CS_STATS_ENTRY = Struct(
+    'anchor_id' / Int8ul,
+    'rangings' / Int32ul,
+    'failures' / Int32ul,
+    'corrections' / Int32ul,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class StatsEntry:
+    """stats_entry (13 bytes)."""
+
+    anchor_id: int = 0  # 0 marks an unused slot
+    rangings: int = 0  # ranging attempts
+    failures: int = 0  # failed rangings (bad readings, replaced by the last value)
+    corrections: int = 0  # readings limited by the eq. 5.2 correction
+
+    SIZE: ClassVar[int] = 13
+    NAME: ClassVar[str] = 'stats_entry'
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'anchor_id': _int(self.anchor_id, 0, 255, where + '.anchor_id'),
+            'rangings': _int(self.rangings, 0, 4294967295, where + '.rangings'),
+            'failures': _int(self.failures, 0, 4294967295, where + '.failures'),
+            'corrections': _int(self.corrections, 0, 4294967295, where + '.corrections'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> StatsEntry:
+        return cls(c['anchor_id'], c['rangings'], c['failures'], c['corrections'])
+
+
+_CS_UWB_PING = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbPing:
+    """tag -> anchor: starts a ranging (tag stamps T1, anchor T2) (10 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+
+    ID: ClassVar[int] = 0x01  # UwbType.PING
+    SIZE: ClassVar[int] = 10
+    FINGERPRINT: ClassVar[int] = 0x62f2cecd
+    CRC_EXTRA: ClassVar[int] = 0x93
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_ping'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_PING, self._to_c('UwbPing'), 'UwbPing')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbPing:
+        return cls._from_c(_parse(_CS_UWB_PING, _frame(data, cls), 'UwbPing'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 1,
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbPing:
+        return cls(MacHeader._from_c(c['hdr']))
+
+
+_CS_UWB_ANSWER = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbAnswer:
+    """anchor -> tag (anchor stamps T3, tag T4) (10 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+
+    ID: ClassVar[int] = 0x02  # UwbType.ANSWER
+    SIZE: ClassVar[int] = 10
+    FINGERPRINT: ClassVar[int] = 0xb78c371e
+    CRC_EXTRA: ClassVar[int] = 0x12
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_answer'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_ANSWER, self._to_c('UwbAnswer'), 'UwbAnswer')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbAnswer:
+        return cls._from_c(_parse(_CS_UWB_ANSWER, _frame(data, cls), 'UwbAnswer'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 2,
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbAnswer:
+        return cls(MacHeader._from_c(c['hdr']))
+
+
+_CS_UWB_FINAL = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbFinal:
+    """tag -> anchor (tag stamps T5, anchor T6) (10 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+
+    ID: ClassVar[int] = 0x03  # UwbType.FINAL
+    SIZE: ClassVar[int] = 10
+    FINGERPRINT: ClassVar[int] = 0x55b401f1
+    CRC_EXTRA: ClassVar[int] = 0x11
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_final'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_FINAL, self._to_c('UwbFinal'), 'UwbFinal')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbFinal:
+        return cls._from_c(_parse(_CS_UWB_FINAL, _frame(data, cls), 'UwbFinal'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 3,
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbFinal:
+        return cls(MacHeader._from_c(c['hdr']))
+
+
+_CS_UWB_REPORT = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+    'treply1' / Int64ul,
+    'tround2' / Int64ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbReport:
+    """anchor -> tag: the anchor's two intervals (seed fig. 2.1b) (26 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+    treply1: int = 0  # T3 - T2 in ticks (mod 2^40)
+    tround2: int = 0  # T6 - T3 in ticks (mod 2^40)
+
+    ID: ClassVar[int] = 0x04  # UwbType.REPORT
+    SIZE: ClassVar[int] = 26
+    FINGERPRINT: ClassVar[int] = 0x1e960c26
+    CRC_EXTRA: ClassVar[int] = 0xa2
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_report'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_REPORT, self._to_c('UwbReport'), 'UwbReport')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbReport:
+        return cls._from_c(_parse(_CS_UWB_REPORT, _frame(data, cls), 'UwbReport'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 4,
+            'treply1': _int(self.treply1, 0, 18446744073709551615, where + '.treply1'),
+            'tround2': _int(self.tround2, 0, 18446744073709551615, where + '.tround2'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbReport:
+        return cls(MacHeader._from_c(c['hdr']), c['treply1'], c['tround2'])
+
+
+_CS_UWB_LOCALIZE = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+    'session' / Int8ul,
+    'rangings' / Int8ul,
+    'anchor_mask' / Int16ul,
+    'done_mask' / Int16ul,
+    'base_addr' / Int16ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbLocalize:
+    """token: the receiving anchor ranges every other anchor in the mask, then passes the token on (18 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+    session: int = 0
+    rangings: int = 1  # rangings per anchor pair
+    anchor_mask: int = 0  # bit (id - 1) set for every anchor taking part
+    done_mask: int = 0  # anchors that already held the token
+    base_addr: int = 0  # where distance reports go
+
+    ID: ClassVar[int] = 0x10  # UwbType.LOCALIZE
+    SIZE: ClassVar[int] = 18
+    FINGERPRINT: ClassVar[int] = 0x460d568c
+    CRC_EXTRA: ClassVar[int] = 0x91
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_localize'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_LOCALIZE, self._to_c('UwbLocalize'), 'UwbLocalize')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbLocalize:
+        return cls._from_c(_parse(_CS_UWB_LOCALIZE, _frame(data, cls), 'UwbLocalize'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 16,
+            'session': _int(self.session, 0, 255, where + '.session'),
+            'rangings': _int(self.rangings, 1, 255, where + '.rangings'),
+            'anchor_mask': _int(self.anchor_mask, 0, 65535, where + '.anchor_mask'),
+            'done_mask': _int(self.done_mask, 0, 65535, where + '.done_mask'),
+            'base_addr': _int(self.base_addr, 0, 65535, where + '.base_addr'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbLocalize:
+        return cls(
+            MacHeader._from_c(c['hdr']),
+            c['session'],
+            _dec_min(c['rangings'], 1, 'UwbLocalize.rangings'),
+            c['anchor_mask'],
+            c['done_mask'],
+            c['base_addr'],
+        )
+
+
+_CS_UWB_LOCALIZE_ACK = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+    'session' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbLocalizeAck:
+    """anchor -> sender of the token: token taken (11 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+    session: int = 0
+
+    ID: ClassVar[int] = 0x11  # UwbType.LOCALIZE_ACK
+    SIZE: ClassVar[int] = 11
+    FINGERPRINT: ClassVar[int] = 0xe96cc1f3
+    CRC_EXTRA: ClassVar[int] = 0xb7
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_localize_ack'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_LOCALIZE_ACK, self._to_c('UwbLocalizeAck'), 'UwbLocalizeAck')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbLocalizeAck:
+        return cls._from_c(_parse(_CS_UWB_LOCALIZE_ACK, _frame(data, cls), 'UwbLocalizeAck'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 17,
+            'session': _int(self.session, 0, 255, where + '.session'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbLocalizeAck:
+        return cls(MacHeader._from_c(c['hdr']), c['session'])
+
+
+_CS_UWB_ANCHOR_RANGE = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+    'session' / Int8ul,
+    'initiator' / Int8ul,
+    'responder' / Int8ul,
+    'index' / Int8ul,
+    'distance_mm' / Int32sl,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbAnchorRange:
+    """anchor -> base station: one anchor-to-anchor ranging (18 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+    session: int = 0
+    initiator: int = 1
+    responder: int = 1
+    index: int = 0  # ranging number within the pair
+    distance_mm: int = 0  # 0 = failed ranging
+
+    ID: ClassVar[int] = 0x12  # UwbType.ANCHOR_RANGE
+    SIZE: ClassVar[int] = 18
+    FINGERPRINT: ClassVar[int] = 0x473d39cb
+    CRC_EXTRA: ClassVar[int] = 0x88
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_anchor_range'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_ANCHOR_RANGE, self._to_c('UwbAnchorRange'), 'UwbAnchorRange')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbAnchorRange:
+        return cls._from_c(_parse(_CS_UWB_ANCHOR_RANGE, _frame(data, cls), 'UwbAnchorRange'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 18,
+            'session': _int(self.session, 0, 255, where + '.session'),
+            'initiator': _int(self.initiator, 1, 16, where + '.initiator'),
+            'responder': _int(self.responder, 1, 16, where + '.responder'),
+            'index': _int(self.index, 0, 255, where + '.index'),
+            'distance_mm': _int(self.distance_mm, -2147483648, 2147483647, where + '.distance_mm'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbAnchorRange:
+        return cls(
+            MacHeader._from_c(c['hdr']),
+            c['session'],
+            _dec_range(c['initiator'], 1, 16, 'UwbAnchorRange.initiator'),
+            _dec_range(c['responder'], 1, 16, 'UwbAnchorRange.responder'),
+            c['index'],
+            c['distance_mm'],
+        )
+
+
+_CS_UWB_LOCALIZE_DONE = Struct(
+    'hdr' / _CS_MAC_HEADER,
+    'type' / Int8ul,
+    'session' / Int8ul,
+    'anchor' / Int8ul,
+    'answered_mask' / Int16ul,
+    'missing_mask' / Int16ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class UwbLocalizeDone:
+    """anchor -> base station: this anchor finished its turn (16 bytes on link uwb)."""
+
+    hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
+    session: int = 0
+    anchor: int = 1
+    answered_mask: int = 0  # anchors that answered at least one ranging
+    missing_mask: int = 0  # anchors that never answered
+
+    ID: ClassVar[int] = 0x13  # UwbType.LOCALIZE_DONE
+    SIZE: ClassVar[int] = 16
+    FINGERPRINT: ClassVar[int] = 0xe364012b
+    CRC_EXTRA: ClassVar[int] = 0xad
+    LINK: ClassVar[str] = 'uwb'
+    NAME: ClassVar[str] = 'uwb_localize_done'
+    TYPE_OFFSET: ClassVar[int] = 9
+
+    def encode(self) -> bytes:
+        return _build(_CS_UWB_LOCALIZE_DONE, self._to_c('UwbLocalizeDone'), 'UwbLocalizeDone')
+
+    @classmethod
+    def decode(cls, data: bytes) -> UwbLocalizeDone:
+        return cls._from_c(_parse(_CS_UWB_LOCALIZE_DONE, _frame(data, cls), 'UwbLocalizeDone'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'hdr': _obj(self.hdr, MacHeader, where + '.hdr')._to_c(where + '.hdr'),
+            'type': 19,
+            'session': _int(self.session, 0, 255, where + '.session'),
+            'anchor': _int(self.anchor, 1, 16, where + '.anchor'),
+            'answered_mask': _int(self.answered_mask, 0, 65535, where + '.answered_mask'),
+            'missing_mask': _int(self.missing_mask, 0, 65535, where + '.missing_mask'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> UwbLocalizeDone:
+        return cls(
+            MacHeader._from_c(c['hdr']),
+            c['session'],
+            _dec_range(c['anchor'], 1, 16, 'UwbLocalizeDone.anchor'),
+            c['answered_mask'],
+            c['missing_mask'],
+        )
+
+
+_CS_APP_POLL = Struct(
+    'type' / Int8ul,
+    'what' / Int8ul,
+    'page' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class AppPoll:
+    """host -> Crazyflie: ask for one reply (3 bytes on link app)."""
+
+    what: PollKind = PollKind.DISTANCES
+    page: int = 0  # page of a paged reply (distances, stats)
+
+    ID: ClassVar[int] = 0x01  # AppType.POLL
+    SIZE: ClassVar[int] = 3
+    FINGERPRINT: ClassVar[int] = 0x521dc83a
+    CRC_EXTRA: ClassVar[int] = 0xbd
+    LINK: ClassVar[str] = 'app'
+    NAME: ClassVar[str] = 'app_poll'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_APP_POLL, self._to_c('AppPoll'), 'AppPoll')
+
+    @classmethod
+    def decode(cls, data: bytes) -> AppPoll:
+        return cls._from_c(_parse(_CS_APP_POLL, _frame(data, cls), 'AppPoll'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 1,
+            'what': _enum(self.what, _POLL_KIND_VALUES, 'PollKind', where + '.what'),
+            'page': _int(self.page, 0, 255, where + '.page'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> AppPoll:
+        return cls(_dec_enum(c['what'], _POLL_KIND_BY_VALUE, 'PollKind', 'AppPoll.what'), c['page'])
+
+
+_CS_APP_DISTANCES = Struct(
+    'type' / Int8ul,
+    'seq' / Int8ul,
+    'page' / Int8ul,
+    'anchor_total' / Int8ul,
+    'newest_age_ms' / Int16ul,
+    'entries' / Array(6, _CS_DISTANCE_ENTRY),
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class AppDistances:
+    """Crazyflie -> host: one page of the onboard distance table (30 bytes on link app)."""
+
+    seq: int = 0  # counts completed rangings (mod 256): unchanged means no new data
+    page: int = 0
+    anchor_total: int = 0  # anchors configured; pages = ceil(total / 6)
+    newest_age_ms: int = 0  # age of the newest reading in the table, saturating
+    entries: tuple[DistanceEntry, ...] = (DistanceEntry(),) * 6  # anchors page*6 .. page*6+5 in configured order
+
+    ID: ClassVar[int] = 0x81  # AppType.DISTANCES
+    SIZE: ClassVar[int] = 30
+    FINGERPRINT: ClassVar[int] = 0xa7bbe18c
+    CRC_EXTRA: ClassVar[int] = 0x71
+    LINK: ClassVar[str] = 'app'
+    NAME: ClassVar[str] = 'app_distances'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_APP_DISTANCES, self._to_c('AppDistances'), 'AppDistances')
+
+    @classmethod
+    def decode(cls, data: bytes) -> AppDistances:
+        return cls._from_c(_parse(_CS_APP_DISTANCES, _frame(data, cls), 'AppDistances'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 129,
+            'seq': _int(self.seq, 0, 255, where + '.seq'),
+            'page': _int(self.page, 0, 255, where + '.page'),
+            'anchor_total': _int(self.anchor_total, 0, 16, where + '.anchor_total'),
+            'newest_age_ms': _int(self.newest_age_ms, 0, 65535, where + '.newest_age_ms'),
+            'entries': [_obj(v, DistanceEntry, f"{where}.entries[{i}]")._to_c(f"{where}.entries[{i}]")
+                for i, v in enumerate(_seq(self.entries, 6, where + '.entries'))],
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> AppDistances:
+        return cls(
+            c['seq'],
+            c['page'],
+            _dec_max(c['anchor_total'], 16, 'AppDistances.anchor_total'),
+            c['newest_age_ms'],
+            tuple([DistanceEntry._from_c(v) for v in c['entries']]),
+        )
+
+
+_CS_APP_ATTITUDE = Struct(
+    'type' / Int8ul,
+    'seq' / Int16ul,
+    't_ms' / Int32ul,
+    'roll_deg' / Float32l,
+    'pitch_deg' / Float32l,
+    'yaw_deg' / Float32l,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class AppAttitude:
+    """Crazyflie -> host: onboard attitude estimate (seed 5.2.2: pitch sign inverted onboard) (19 bytes on link app)."""
+
+    seq: int = 0
+    t_ms: int = 0  # onboard time of the estimate
+    roll_deg: float = 0.0
+    pitch_deg: float = 0.0
+    yaw_deg: float = 0.0
+
+    ID: ClassVar[int] = 0x82  # AppType.ATTITUDE
+    SIZE: ClassVar[int] = 19
+    FINGERPRINT: ClassVar[int] = 0x82003676
+    CRC_EXTRA: ClassVar[int] = 0xc2
+    LINK: ClassVar[str] = 'app'
+    NAME: ClassVar[str] = 'app_attitude'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_APP_ATTITUDE, self._to_c('AppAttitude'), 'AppAttitude')
+
+    @classmethod
+    def decode(cls, data: bytes) -> AppAttitude:
+        return cls._from_c(_parse(_CS_APP_ATTITUDE, _frame(data, cls), 'AppAttitude'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 130,
+            'seq': _int(self.seq, 0, 65535, where + '.seq'),
+            't_ms': _int(self.t_ms, 0, 4294967295, where + '.t_ms'),
+            'roll_deg': _float(self.roll_deg, None, None, _PACK_F32, where + '.roll_deg'),
+            'pitch_deg': _float(self.pitch_deg, None, None, _PACK_F32, where + '.pitch_deg'),
+            'yaw_deg': _float(self.yaw_deg, None, None, _PACK_F32, where + '.yaw_deg'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> AppAttitude:
+        return cls(c['seq'], c['t_ms'], c['roll_deg'], c['pitch_deg'], c['yaw_deg'])
+
+
+_CS_APP_STATS = Struct(
+    'type' / Int8ul,
+    'page' / Int8ul,
+    'anchor_total' / Int8ul,
+    'entries' / Array(2, _CS_STATS_ENTRY),
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class AppStats:
+    """Crazyflie -> host: ranging statistics, two anchors per page (29 bytes on link app)."""
+
+    page: int = 0
+    anchor_total: int = 0
+    entries: tuple[StatsEntry, ...] = (StatsEntry(),) * 2
+
+    ID: ClassVar[int] = 0x83  # AppType.STATS
+    SIZE: ClassVar[int] = 29
+    FINGERPRINT: ClassVar[int] = 0xace3500f
+    CRC_EXTRA: ClassVar[int] = 0x10
+    LINK: ClassVar[str] = 'app'
+    NAME: ClassVar[str] = 'app_stats'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_APP_STATS, self._to_c('AppStats'), 'AppStats')
+
+    @classmethod
+    def decode(cls, data: bytes) -> AppStats:
+        return cls._from_c(_parse(_CS_APP_STATS, _frame(data, cls), 'AppStats'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 131,
+            'page': _int(self.page, 0, 255, where + '.page'),
+            'anchor_total': _int(self.anchor_total, 0, 16, where + '.anchor_total'),
+            'entries': [_obj(v, StatsEntry, f"{where}.entries[{i}]")._to_c(f"{where}.entries[{i}]")
+                for i, v in enumerate(_seq(self.entries, 2, where + '.entries'))],
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> AppStats:
+        return cls(
+            c['page'],
+            _dec_max(c['anchor_total'], 16, 'AppStats.anchor_total'),
+            tuple([StatsEntry._from_c(v) for v in c['entries']]),
+        )
+
+
+_CS_APP_CONFIG_SET = Struct(
+    'type' / Int8ul,
+    'anchor_count' / Int8ul,
+    'anchor_ids' / Array(16, Int8ul),
+    'threshold_mm' / Int16ul,
+    'rho_permille' / Int16ul,
+    'proto_version' / Int16ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class AppConfigSet:
+    """host -> Crazyflie: anchors to range and the onboard eq. 5.2 settings; answered by app_config (24 bytes on link app)."""
+
+    anchor_count: int = 1
+    anchor_ids: tuple[int, ...] = (0,) * 16  # the first anchor_count entries are used
+    threshold_mm: int = 0  # eq. 5.2 delta-d; 0 disables the onboard correction
+    rho_permille: int = 0  # eq. 5.2 rho in 1/1000
+    proto_version: int = 0  # spec version of the sender
+
+    ID: ClassVar[int] = 0x02  # AppType.CONFIG_SET
+    SIZE: ClassVar[int] = 24
+    FINGERPRINT: ClassVar[int] = 0x33c32ff4
+    CRC_EXTRA: ClassVar[int] = 0x2b
+    LINK: ClassVar[str] = 'app'
+    NAME: ClassVar[str] = 'app_config_set'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_APP_CONFIG_SET, self._to_c('AppConfigSet'), 'AppConfigSet')
+
+    @classmethod
+    def decode(cls, data: bytes) -> AppConfigSet:
+        return cls._from_c(_parse(_CS_APP_CONFIG_SET, _frame(data, cls), 'AppConfigSet'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 2,
+            'anchor_count': _int(self.anchor_count, 1, 16, where + '.anchor_count'),
+            'anchor_ids': [_int(v, 0, 255, f"{where}.anchor_ids[{i}]")
+                for i, v in enumerate(_seq(self.anchor_ids, 16, where + '.anchor_ids'))],
+            'threshold_mm': _int(self.threshold_mm, 0, 65535, where + '.threshold_mm'),
+            'rho_permille': _int(self.rho_permille, 0, 1000, where + '.rho_permille'),
+            'proto_version': _int(self.proto_version, 0, 65535, where + '.proto_version'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> AppConfigSet:
+        return cls(
+            _dec_range(c['anchor_count'], 1, 16, 'AppConfigSet.anchor_count'),
+            tuple(c['anchor_ids']),
+            c['threshold_mm'],
+            _dec_max(c['rho_permille'], 1000, 'AppConfigSet.rho_permille'),
+            c['proto_version'],
+        )
+
+
+_CS_APP_CONFIG = Struct(
+    'type' / Int8ul,
+    'anchor_count' / Int8ul,
+    'anchor_ids' / Array(16, Int8ul),
+    'threshold_mm' / Int16ul,
+    'rho_permille' / Int16ul,
+    'proto_version' / Int16ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class AppConfig:
+    """Crazyflie -> host: the configuration in force (24 bytes on link app)."""
+
+    anchor_count: int = 1
+    anchor_ids: tuple[int, ...] = (0,) * 16  # the first anchor_count entries are used
+    threshold_mm: int = 0  # eq. 5.2 delta-d; 0 disables the onboard correction
+    rho_permille: int = 0  # eq. 5.2 rho in 1/1000
+    proto_version: int = 0  # spec version of the sender
+
+    ID: ClassVar[int] = 0x84  # AppType.CONFIG
+    SIZE: ClassVar[int] = 24
+    FINGERPRINT: ClassVar[int] = 0xcc8d0d79
+    CRC_EXTRA: ClassVar[int] = 0x35
+    LINK: ClassVar[str] = 'app'
+    NAME: ClassVar[str] = 'app_config'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_APP_CONFIG, self._to_c('AppConfig'), 'AppConfig')
+
+    @classmethod
+    def decode(cls, data: bytes) -> AppConfig:
+        return cls._from_c(_parse(_CS_APP_CONFIG, _frame(data, cls), 'AppConfig'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 132,
+            'anchor_count': _int(self.anchor_count, 1, 16, where + '.anchor_count'),
+            'anchor_ids': [_int(v, 0, 255, f"{where}.anchor_ids[{i}]")
+                for i, v in enumerate(_seq(self.anchor_ids, 16, where + '.anchor_ids'))],
+            'threshold_mm': _int(self.threshold_mm, 0, 65535, where + '.threshold_mm'),
+            'rho_permille': _int(self.rho_permille, 0, 1000, where + '.rho_permille'),
+            'proto_version': _int(self.proto_version, 0, 65535, where + '.proto_version'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> AppConfig:
+        return cls(
+            _dec_range(c['anchor_count'], 1, 16, 'AppConfig.anchor_count'),
+            tuple(c['anchor_ids']),
+            c['threshold_mm'],
+            _dec_max(c['rho_permille'], 1000, 'AppConfig.rho_permille'),
+            c['proto_version'],
+        )
+
+
+_CS_APP_ERROR = Struct(
+    'type' / Int8ul,
+    'code' / Int16sl,
+    'request_type' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class AppError:
+    """Crazyflie -> host: a request was refused (4 bytes on link app)."""
+
+    code: int = 0  # an `errors` code
+    request_type: int = 0
+
+    ID: ClassVar[int] = 0xee  # AppType.ERROR
+    SIZE: ClassVar[int] = 4
+    FINGERPRINT: ClassVar[int] = 0x6c073282
+    CRC_EXTRA: ClassVar[int] = 0xdb
+    LINK: ClassVar[str] = 'app'
+    NAME: ClassVar[str] = 'app_error'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_APP_ERROR, self._to_c('AppError'), 'AppError')
+
+    @classmethod
+    def decode(cls, data: bytes) -> AppError:
+        return cls._from_c(_parse(_CS_APP_ERROR, _frame(data, cls), 'AppError'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 238,
+            'code': _int(self.code, -32768, 32767, where + '.code'),
+            'request_type': _int(self.request_type, 0, 255, where + '.request_type'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> AppError:
+        return cls(c['code'], c['request_type'])
+
+
+_CS_SERIAL_START_LOCALIZE = Struct(
+    'type' / Int8ul,
+    'session' / Int8ul,
+    'rangings' / Int8ul,
+    'anchor_mask' / Int16ul,
+    'pair_timeout_ms' / Int16ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class SerialStartLocalize:
+    """host -> base: start anchor self-localization (7 bytes on link serial)."""
+
+    session: int = 0
+    rangings: int = 1  # rangings per anchor pair
+    anchor_mask: int = 0
+    pair_timeout_ms: int = 0  # give up on a silent anchor after this long
+
+    ID: ClassVar[int] = 0x01  # SerialType.START_LOCALIZE
+    SIZE: ClassVar[int] = 7
+    FINGERPRINT: ClassVar[int] = 0xf143420f
+    CRC_EXTRA: ClassVar[int] = 0xff
+    LINK: ClassVar[str] = 'serial'
+    NAME: ClassVar[str] = 'serial_start_localize'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_SERIAL_START_LOCALIZE, self._to_c('SerialStartLocalize'), 'SerialStartLocalize')
+
+    @classmethod
+    def decode(cls, data: bytes) -> SerialStartLocalize:
+        return cls._from_c(_parse(_CS_SERIAL_START_LOCALIZE, _frame(data, cls), 'SerialStartLocalize'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 1,
+            'session': _int(self.session, 0, 255, where + '.session'),
+            'rangings': _int(self.rangings, 1, 255, where + '.rangings'),
+            'anchor_mask': _int(self.anchor_mask, 0, 65535, where + '.anchor_mask'),
+            'pair_timeout_ms': _int(self.pair_timeout_ms, 0, 65535, where + '.pair_timeout_ms'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> SerialStartLocalize:
+        return cls(
+            c['session'],
+            _dec_min(c['rangings'], 1, 'SerialStartLocalize.rangings'),
+            c['anchor_mask'],
+            c['pair_timeout_ms'],
+        )
+
+
+_CS_SERIAL_STATUS_REQUEST = Struct(
+    'type' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class SerialStatusRequest:
+    """host -> base: ask for a status frame (1 byte on link serial)."""
+
+    ID: ClassVar[int] = 0x02  # SerialType.STATUS_REQUEST
+    SIZE: ClassVar[int] = 1
+    FINGERPRINT: ClassVar[int] = 0x6987d545
+    CRC_EXTRA: ClassVar[int] = 0x7e
+    LINK: ClassVar[str] = 'serial'
+    NAME: ClassVar[str] = 'serial_status_request'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_SERIAL_STATUS_REQUEST, self._to_c('SerialStatusRequest'), 'SerialStatusRequest')
+
+    @classmethod
+    def decode(cls, data: bytes) -> SerialStatusRequest:
+        return cls._from_c(_parse(_CS_SERIAL_STATUS_REQUEST, _frame(data, cls), 'SerialStatusRequest'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 2,
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> SerialStatusRequest:
+        return cls()
+
+
+_CS_SERIAL_ANCHOR_RANGE = Struct(
+    'type' / Int8ul,
+    'session' / Int8ul,
+    'initiator' / Int8ul,
+    'responder' / Int8ul,
+    'index' / Int8ul,
+    'distance_mm' / Int32sl,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class SerialAnchorRange:
+    """base -> host: one anchor-to-anchor ranging, forwarded (9 bytes on link serial)."""
+
+    session: int = 0
+    initiator: int = 1
+    responder: int = 1
+    index: int = 0
+    distance_mm: int = 0  # 0 = failed ranging
+
+    ID: ClassVar[int] = 0x81  # SerialType.ANCHOR_RANGE
+    SIZE: ClassVar[int] = 9
+    FINGERPRINT: ClassVar[int] = 0x99e8f463
+    CRC_EXTRA: ClassVar[int] = 0xe6
+    LINK: ClassVar[str] = 'serial'
+    NAME: ClassVar[str] = 'serial_anchor_range'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_SERIAL_ANCHOR_RANGE, self._to_c('SerialAnchorRange'), 'SerialAnchorRange')
+
+    @classmethod
+    def decode(cls, data: bytes) -> SerialAnchorRange:
+        return cls._from_c(_parse(_CS_SERIAL_ANCHOR_RANGE, _frame(data, cls), 'SerialAnchorRange'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 129,
+            'session': _int(self.session, 0, 255, where + '.session'),
+            'initiator': _int(self.initiator, 1, 16, where + '.initiator'),
+            'responder': _int(self.responder, 1, 16, where + '.responder'),
+            'index': _int(self.index, 0, 255, where + '.index'),
+            'distance_mm': _int(self.distance_mm, -2147483648, 2147483647, where + '.distance_mm'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> SerialAnchorRange:
+        return cls(
+            c['session'],
+            _dec_range(c['initiator'], 1, 16, 'SerialAnchorRange.initiator'),
+            _dec_range(c['responder'], 1, 16, 'SerialAnchorRange.responder'),
+            c['index'],
+            c['distance_mm'],
+        )
+
+
+_CS_SERIAL_LOCALIZE_DONE = Struct(
+    'type' / Int8ul,
+    'session' / Int8ul,
+    'anchor' / Int8ul,
+    'answered_mask' / Int16ul,
+    'missing_mask' / Int16ul,
+    'final' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class SerialLocalizeDone:
+    """base -> host: an anchor finished its turn; final = 1 when the whole sequence is over (8 bytes on link serial)."""
+
+    session: int = 0
+    anchor: int = 0  # 0 with final = 1 when the base station gave up
+    answered_mask: int = 0
+    missing_mask: int = 0
+    final: int = 0
+
+    ID: ClassVar[int] = 0x82  # SerialType.LOCALIZE_DONE
+    SIZE: ClassVar[int] = 8
+    FINGERPRINT: ClassVar[int] = 0x69370c16
+    CRC_EXTRA: ClassVar[int] = 0x44
+    LINK: ClassVar[str] = 'serial'
+    NAME: ClassVar[str] = 'serial_localize_done'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_SERIAL_LOCALIZE_DONE, self._to_c('SerialLocalizeDone'), 'SerialLocalizeDone')
+
+    @classmethod
+    def decode(cls, data: bytes) -> SerialLocalizeDone:
+        return cls._from_c(_parse(_CS_SERIAL_LOCALIZE_DONE, _frame(data, cls), 'SerialLocalizeDone'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 130,
+            'session': _int(self.session, 0, 255, where + '.session'),
+            'anchor': _int(self.anchor, 0, 16, where + '.anchor'),
+            'answered_mask': _int(self.answered_mask, 0, 65535, where + '.answered_mask'),
+            'missing_mask': _int(self.missing_mask, 0, 65535, where + '.missing_mask'),
+            'final': _int(self.final, 0, 1, where + '.final'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> SerialLocalizeDone:
+        return cls(
+            c['session'],
+            _dec_max(c['anchor'], 16, 'SerialLocalizeDone.anchor'),
+            c['answered_mask'],
+            c['missing_mask'],
+            _dec_max(c['final'], 1, 'SerialLocalizeDone.final'),
+        )
+
+
+_CS_SERIAL_STATUS = Struct(
+    'type' / Int8ul,
+    'state' / Int8ul,
+    'proto_version' / Int16ul,
+    'spec_hash' / Int32ul,
+    'uptime_ms' / Int32ul,
+    'uwb_rx' / Int32ul,
+    'uwb_tx' / Int32ul,
+    'serial_errors' / Int32ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class SerialStatus:
+    """base -> host: health of the base station (24 bytes on link serial)."""
+
+    state: BaseState = BaseState.IDLE
+    proto_version: int = 0
+    spec_hash: int = 0
+    uptime_ms: int = 0
+    uwb_rx: int = 0
+    uwb_tx: int = 0
+    serial_errors: int = 0  # frames dropped for framing or CRC errors
+
+    ID: ClassVar[int] = 0x83  # SerialType.STATUS
+    SIZE: ClassVar[int] = 24
+    FINGERPRINT: ClassVar[int] = 0x0930bdb7
+    CRC_EXTRA: ClassVar[int] = 0x33
+    LINK: ClassVar[str] = 'serial'
+    NAME: ClassVar[str] = 'serial_status'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_SERIAL_STATUS, self._to_c('SerialStatus'), 'SerialStatus')
+
+    @classmethod
+    def decode(cls, data: bytes) -> SerialStatus:
+        return cls._from_c(_parse(_CS_SERIAL_STATUS, _frame(data, cls), 'SerialStatus'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 131,
+            'state': _enum(self.state, _BASE_STATE_VALUES, 'BaseState', where + '.state'),
+            'proto_version': _int(self.proto_version, 0, 65535, where + '.proto_version'),
+            'spec_hash': _int(self.spec_hash, 0, 4294967295, where + '.spec_hash'),
+            'uptime_ms': _int(self.uptime_ms, 0, 4294967295, where + '.uptime_ms'),
+            'uwb_rx': _int(self.uwb_rx, 0, 4294967295, where + '.uwb_rx'),
+            'uwb_tx': _int(self.uwb_tx, 0, 4294967295, where + '.uwb_tx'),
+            'serial_errors': _int(self.serial_errors, 0, 4294967295, where + '.serial_errors'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> SerialStatus:
+        return cls(
+            _dec_enum(c['state'], _BASE_STATE_BY_VALUE, 'BaseState', 'SerialStatus.state'),
+            c['proto_version'],
+            c['spec_hash'],
+            c['uptime_ms'],
+            c['uwb_rx'],
+            c['uwb_tx'],
+            c['serial_errors'],
+        )
+
+
+_CS_SERIAL_ERROR = Struct(
+    'type' / Int8ul,
+    'code' / Int16sl,
+    'request_type' / Int8ul,
+).compile()
+
+
+@dataclass(frozen=True, slots=True)
+class SerialError:
+    """base -> host: a request failed (4 bytes on link serial)."""
+
+    code: int = 0
+    request_type: int = 0
+
+    ID: ClassVar[int] = 0xee  # SerialType.ERROR
+    SIZE: ClassVar[int] = 4
+    FINGERPRINT: ClassVar[int] = 0x20ff0552
+    CRC_EXTRA: ClassVar[int] = 0x88
+    LINK: ClassVar[str] = 'serial'
+    NAME: ClassVar[str] = 'serial_error'
+    TYPE_OFFSET: ClassVar[int] = 0
+
+    def encode(self) -> bytes:
+        return _build(_CS_SERIAL_ERROR, self._to_c('SerialError'), 'SerialError')
+
+    @classmethod
+    def decode(cls, data: bytes) -> SerialError:
+        return cls._from_c(_parse(_CS_SERIAL_ERROR, _frame(data, cls), 'SerialError'))
+
+    def _to_c(self, where: str) -> dict[str, Any]:
+        return {
+            'type': 238,
+            'code': _int(self.code, -32768, 32767, where + '.code'),
+            'request_type': _int(self.request_type, 0, 255, where + '.request_type'),
+        }
+
+    @classmethod
+    def _from_c(cls, c: Any) -> SerialError:
+        return cls(c['code'], c['request_type'])
+
+
+UwbMessage = Union[UwbPing, UwbAnswer, UwbFinal, UwbReport, UwbLocalize, UwbLocalizeAck, UwbAnchorRange, UwbLocalizeDone]
+AppMessage = Union[AppPoll, AppDistances, AppAttitude, AppStats, AppConfigSet, AppConfig, AppError]
+SerialMessage = Union[SerialStartLocalize, SerialStatusRequest, SerialAnchorRange, SerialLocalizeDone, SerialStatus, SerialError]
+
+MESSAGES: dict[str, dict[int, type]] = {
+    'uwb': {0x01: UwbPing, 0x02: UwbAnswer, 0x03: UwbFinal, 0x04: UwbReport, 0x10: UwbLocalize, 0x11: UwbLocalizeAck, 0x12: UwbAnchorRange, 0x13: UwbLocalizeDone},
+    'app': {0x01: AppPoll, 0x81: AppDistances, 0x82: AppAttitude, 0x83: AppStats, 0x02: AppConfigSet, 0x84: AppConfig, 0xee: AppError},
+    'serial': {0x01: SerialStartLocalize, 0x02: SerialStatusRequest, 0x81: SerialAnchorRange, 0x82: SerialLocalizeDone, 0x83: SerialStatus, 0xee: SerialError},
+}
+
+
+def decode_uwb(data: bytes) -> UwbMessage:
+    """Decode one uwb message, whichever its type byte names."""
+    data = _as_bytes(data, 'uwb message')
+    if len(data) < 10:
+        raise ProtocolError(ErrorCode.SHORT, f"uwb message: {len(data)} bytes, no type byte")
+    cls: Any = MESSAGES['uwb'].get(data[9])
+    if cls is None:
+        raise ProtocolError(ErrorCode.TYPE, f"uwb message: unknown type 0x{data[9]:02x}")
+    return cls.decode(data)  # type: ignore[no-any-return]
+
+
+def decode_app(data: bytes) -> AppMessage:
+    """Decode one app message, whichever its type byte names."""
+    data = _as_bytes(data, 'app message')
+    if len(data) < 1:
+        raise ProtocolError(ErrorCode.SHORT, f"app message: {len(data)} bytes, no type byte")
+    cls: Any = MESSAGES['app'].get(data[0])
+    if cls is None:
+        raise ProtocolError(ErrorCode.TYPE, f"app message: unknown type 0x{data[0]:02x}")
+    return cls.decode(data)  # type: ignore[no-any-return]
+
+
+def decode_serial(data: bytes) -> SerialMessage:
+    """Decode one serial message, whichever its type byte names."""
+    data = _as_bytes(data, 'serial message')
+    if len(data) < 1:
+        raise ProtocolError(ErrorCode.SHORT, f"serial message: {len(data)} bytes, no type byte")
+    cls: Any = MESSAGES['serial'].get(data[0])
+    if cls is None:
+        raise ProtocolError(ErrorCode.TYPE, f"serial message: unknown type 0x{data[0]:02x}")
+    return cls.decode(data)  # type: ignore[no-any-return]
+
+
+__all__ = [
+    'PROTO_VERSION',
+    'SPEC_HASH',
+    'TICK_HZ',
+    'TIMESTAMP_BITS',
+    'SPEED_OF_LIGHT_MPS',
+    'MAX_ANCHORS',
+    'DISTANCES_PER_PAGE',
+    'STATS_PER_PAGE',
+    'PAN_ID',
+    'ADDR_BROADCAST',
+    'ADDR_BASE_STATION',
+    'ADDR_TAG_BASE',
+    'FRAME_CONTROL_DATA',
+    'ErrorCode',
+    'ProtocolError',
+    'UwbType',
+    'AppType',
+    'PollKind',
+    'SerialType',
+    'BaseState',
+    'DistFlag',
+    'DIST_FLAG_ALL',
+    'LinkInfo',
+    'LINKS',
+    'MacHeader',
+    'DistanceEntry',
+    'StatsEntry',
+    'UwbPing',
+    'UwbAnswer',
+    'UwbFinal',
+    'UwbReport',
+    'UwbLocalize',
+    'UwbLocalizeAck',
+    'UwbAnchorRange',
+    'UwbLocalizeDone',
+    'AppPoll',
+    'AppDistances',
+    'AppAttitude',
+    'AppStats',
+    'AppConfigSet',
+    'AppConfig',
+    'AppError',
+    'SerialStartLocalize',
+    'SerialStatusRequest',
+    'SerialAnchorRange',
+    'SerialLocalizeDone',
+    'SerialStatus',
+    'SerialError',
+    'UwbMessage',
+    'AppMessage',
+    'SerialMessage',
+    'MESSAGES',
+    'decode_uwb',
+    'decode_app',
+    'decode_serial',
+]
