@@ -1,0 +1,185 @@
+"""The whole host pipeline on synthetic flights, scored against truth and the CRLB."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uwbloc.anchors import AnchorFileError, AnchorSet
+from uwbloc.estimate.config import ConfigError, LocalizerConfig
+from uwbloc.estimate.crlb import crlb_rmse
+from uwbloc.estimate.localizer import Localizer
+from uwbloc.estimate.types import FRESH, VALID, BatchError, RangeBatch
+from uwbloc.metrics import ErrorStats
+
+from .estimate_synth import SimConfig, room_anchors, run, simulate
+
+
+def score(host: dict, sim: SimConfig | None = None, anchors: AnchorSet | None = None):  # noqa: ANN201
+    flight = simulate(sim or SimConfig(), anchors)
+    loc = Localizer(LocalizerConfig.from_mapping(host), flight.anchors)
+    est, tru, statuses = run(loc, flight)
+    return ErrorStats.from_arrays(est, tru), statuses, loc, flight
+
+
+@pytest.fixture(scope="module")
+def default_run():  # noqa: ANN201
+    return score({})
+
+
+def test_default_method_accuracy(default_run) -> None:  # noqa: ANN001
+    stats, statuses, loc, flight = default_run
+    assert loc.config.method == "ekf"
+    assert stats.rmse_3d <= 0.06, stats
+    assert stats.rmse_z <= 1.5 * stats.rmse_xy_per_axis, stats
+    assert statuses[0] == "init" and statuses.count("ok") >= len(statuses) - 2
+    # filtering over polls beats the single-fix bound of this path (reported, not a violation)
+    bound = crlb_rmse(flight.anchors, flight.truth_at(np.arange(1.0, 20.0, 0.05)), 0.05)
+    assert stats.rmse_3d < 0.75 * bound.rmse_3d, (stats.rmse_3d, bound.rmse_3d)
+    assert np.linalg.norm(stats.mean_error) < 0.01  # no systematic offset
+
+
+@pytest.mark.parametrize("method", ["ekf", "solver"])
+def test_clean_data_is_exact_to_a_centimetre(method: str) -> None:
+    stats, statuses, _, _ = score({"method": method}, SimConfig.clean())
+    assert stats.max_3d < 0.01, stats
+    assert set(statuses) <= {"init", "ok"}
+
+
+def test_seed_method_is_selectable_and_works() -> None:
+    stats, statuses, loc, flight = score({"method": "seed"})
+    assert loc.config.resolved_solver().residual == "squared" and loc.config.correction_on()
+    assert stats.rmse_3d <= 0.09, stats  # static filters lag a moving tag; looser bound
+    assert set(statuses) == {"ok"}
+    tr = loc.trace
+    assert tr is not None and tr.raw_m.shape == tr.corrected_m.shape == tr.filtered_m.shape == (6,)
+    # the distance KF smooths: filtered differs from corrected, but stays close
+    assert np.any(np.abs(tr.filtered_m - tr.corrected_m) > 1e-4)
+    assert np.all(np.abs(tr.filtered_m - tr.corrected_m) < 0.3)
+    # clean data: only the filters' lag remains
+    clean, _, _, _ = score({"method": "seed"}, SimConfig.clean())
+    assert clean.rmse_3d < 0.04
+
+
+def test_common_offset_is_recovered() -> None:
+    stats, _, loc, _ = score({}, SimConfig(common_bias_m=0.20))
+    assert loc.ekf.offset_m == pytest.approx(0.20, abs=0.02)
+    assert stats.rmse_3d <= 0.06
+    without, _, _, _ = score({"ekf": {"estimate_offset": False}}, SimConfig(common_bias_m=0.20))
+    assert without.rmse_3d > 3 * stats.rmse_3d
+
+
+def test_calibrated_per_anchor_offsets_are_subtracted() -> None:
+    bias = {1: 0.15, 2: -0.10, 3: 0.25, 4: 0.05, 5: -0.20, 6: 0.10}
+    raw, _, _, _ = score({"ekf": {"estimate_offset": False}}, SimConfig(anchor_bias_m=bias))
+    cal, _, _, _ = score({"ekf": {"estimate_offset": False}, "anchor_offsets_m": bias}, SimConfig(anchor_bias_m=bias))
+    assert cal.rmse_3d <= 0.06 and raw.rmse_3d > 2 * cal.rmse_3d
+
+
+@pytest.mark.parametrize("sim", [SimConfig(onboard_threshold_m=0.15), SimConfig(dead={3: (5.0, 9.0)}),
+                                 SimConfig(failure_rate=0.3, seed=4)], ids=["onboard-eq5.2", "dead-anchor", "30%-loss"])
+def test_default_method_under_harder_conditions(sim: SimConfig) -> None:
+    stats, statuses, _, _ = score({}, sim)
+    assert stats.rmse_3d <= 0.06, stats
+    assert statuses.count("ok") >= len(statuses) - 5
+
+
+def test_constant_acceleration_model_and_2d_mode() -> None:
+    ca, _, _, _ = score({"ekf": {"model": "ca", "accel_noise": 30.0}})
+    assert ca.rmse_3d <= 0.06
+    flat, statuses, loc, _ = score({"solve_z": False, "fixed_z_m": 1.0})
+    assert flat.rmse_z == 0.0 and flat.rmse_3d <= 0.05
+    sol2d, _, _, _ = score({"method": "solver", "solve_z": False, "fixed_z_m": 1.0})
+    assert sol2d.rmse_3d <= 0.08
+
+
+def test_latency_compensation_predicts_to_the_output_time() -> None:
+    flight = simulate(SimConfig(duration_s=8.0))
+    lead = 0.05
+    ahead = Localizer(LocalizerConfig.from_mapping({"predict_ahead_s": lead}), flight.anchors)
+    plain = Localizer(LocalizerConfig(), flight.anchors)
+    err_ahead, err_plain = [], []
+    for b in flight.batches:
+        ea, ep = ahead.update(b), plain.update(b)
+        if b.t < 1.0:
+            continue
+        assert ea.t == pytest.approx(b.t + lead) and ep.t == pytest.approx(b.t)
+        target = flight.truth_at(b.t + lead)  # where the vehicle is when the pose is used
+        err_ahead.append(np.linalg.norm(ea.position - target))
+        err_plain.append(np.linalg.norm(ep.position - target))
+    rms_ahead = math.sqrt(np.mean(np.square(err_ahead)))
+    rms_plain = math.sqrt(np.mean(np.square(err_plain)))
+    # ranging-only velocity is noisy (~0.4 m/s RMS at the default accel_noise), so predicting
+    # 50 ms ahead wins back only part of the ~5 cm a 1 m/s tag moves meanwhile
+    assert rms_ahead <= 0.065 and rms_ahead < 0.95 * rms_plain, (rms_ahead, rms_plain)
+
+
+def test_coplanar_anchors() -> None:
+    flat = AnchorSet.from_mapping({1: (0, 0, 2.6), 2: (6, 0, 2.6), 3: (6, 6, 2.6), 4: (0, 6, 2.6), 5: (3, 0, 2.6), 6: (3, 6, 2.6)})
+    with pytest.raises(AnchorFileError, match="coplanar"):
+        Localizer(LocalizerConfig(), flat)
+    # seed 4.4: with z from one anchor, x, y are solved at the current z and z from anchor 5
+    stats, statuses, _, _ = score({"method": "seed", "zfix": {"enabled": True, "anchor": 5, "side": "below"}},
+                                  SimConfig(), flat)
+    assert stats.rmse_3d <= 0.15 and abs(stats.mean_error[2]) < 0.05, stats
+    with pytest.raises(ConfigError, match=r"^host\.zfix\.anchor: anchor 9 is not in the anchors file$"):
+        Localizer(LocalizerConfig.from_mapping({"method": "seed", "zfix": {"enabled": True, "anchor": 9}}), flat)
+
+
+def test_zfix_on_good_anchors_keeps_accuracy() -> None:
+    stats, _, _, _ = score({"method": "solver", "zfix": {"enabled": True, "anchor": 5}})
+    assert stats.rmse_3d <= 0.10
+
+
+def _batch(t: float, ids: list[int], d: list[float], flags: list[int]) -> RangeBatch:
+    n = len(ids)
+    return RangeBatch(t, np.array(ids), np.array(d, dtype=float), np.array(flags), np.full(n, t - 0.003), False)
+
+
+def test_bad_batches_and_no_data() -> None:
+    anchors = room_anchors()
+    loc = Localizer(LocalizerConfig(), anchors)
+    with pytest.raises(BatchError, match=r"batch names anchor 9, which is not in the anchors file"):
+        loc.update(_batch(0.0, [1, 9], [1.0, 2.0], [3, 3]))
+    with pytest.raises(BatchError, match="differ in length"):
+        loc.update(RangeBatch(0.0, np.array([1, 2]), np.array([1.0]), np.array([3, 3]), np.zeros(2), False))
+    # nothing valid yet: nothing to say
+    assert loc.update(_batch(0.0, [1, 2, 3, 4, 5, 6], [0.0] * 6, [0] * 6)) is None
+    # three anchors cannot fix a 3D position (plus offset): still nothing, no crash
+    p = np.array([3.0, 3.0, 1.0])
+    d = np.linalg.norm(p - anchors.positions, axis=1).tolist()
+    f = VALID | FRESH
+    assert loc.update(_batch(0.015, [1, 2, 3, 4, 5, 6], d[:3] + [0, 0, 0], [f, f, f, 0, 0, 0])) is None
+    est = loc.update(_batch(0.03, [1, 2, 3, 4, 5, 6], d, [f] * 6))
+    assert est is not None and est.status == "init"
+    np.testing.assert_allclose(est.position, p, atol=0.01)
+    # the batch order need not be the anchor file's
+    est = loc.update(_batch(0.045, [6, 5, 4, 3, 2, 1], d[::-1], [f] * 6))
+    assert est.status == "ok" and np.all(est.used)
+    np.testing.assert_allclose(est.position, p, atol=0.01)
+    np.testing.assert_allclose(est.residuals_m, 0.0, atol=0.01)
+
+
+def test_degenerate_subset_is_reported_by_the_localizer() -> None:
+    # 5 anchors of which the 4 that answer are coplanar (all at z = 0.2): no 3D fix from them
+    anchors = AnchorSet.from_mapping({1: (0, 0, 0.2), 2: (6, 0, 0.2), 3: (6, 6, 0.2), 4: (0, 6, 0.2), 5: (3, 3, 2.9)})
+    loc = Localizer(LocalizerConfig.from_mapping({"ekf": {"estimate_offset": False}}), anchors)
+    p = np.array([2.0, 2.5, 1.0])
+    d = np.linalg.norm(p - anchors.positions, axis=1).tolist()
+    f = VALID | FRESH
+    est = loc.update(_batch(0.0, [1, 2, 3, 4, 5], d[:4] + [0.0], [f, f, f, f, 0]))
+    assert est is not None and est.status == "degenerate" and np.all(np.isfinite(est.position))
+
+
+def test_track_is_lost_and_restarted_after_an_outage() -> None:
+    sim = SimConfig(duration_s=8.0, dead={a: (3.0, 4.5) for a in range(1, 7)})
+    flight = simulate(sim)
+    loc = Localizer(LocalizerConfig(), flight.anchors)
+    out = [(b.t, loc.update(b)) for b in flight.batches]
+    during = [e.status for t, e in out if 3.2 < t < 4.4]
+    assert set(during) <= {"coasting", "uncertain"} and "uncertain" in during
+    after = [e for t, e in out if t > 5.0]
+    assert any(e.status == "init" for t, e in out if 4.5 < t < 5.0)
+    err = [np.linalg.norm(e.position - flight.truth_at(e.t)) for e in after]
+    assert math.sqrt(np.mean(np.square(err))) < 0.06
