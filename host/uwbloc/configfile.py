@@ -172,11 +172,11 @@ def _coerce(tp: Any, v: Any, path: str) -> Any:
 
 def to_plain(obj: Any) -> Any:
     if dataclasses.is_dataclass(obj):
-        return {f.name: _to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
+        return {f.name: to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
     if isinstance(obj, tuple):
-        return [_to_plain(x) for x in obj]
+        return [to_plain(x) for x in obj]
     if isinstance(obj, dict):
-        return {k: _to_plain(x) for k, x in obj.items()}
+        return {k: to_plain(x) for k, x in obj.items()}
     return obj
 
 

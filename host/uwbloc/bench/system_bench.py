@@ -4,6 +4,7 @@ pipeline: the host's own work per poll (decode the replies, localize, judge anch
   attitude, build the pose), timed on a tape of reply bytes recorded from a simulated flight,
   so the link and the Crazyflie cost nothing. Reported as the share of one core at the 15 ms
   poll (target < 1 %) and against the seed's method on the same tape.
+decode: the hot path's packet decode against construct's plain (uncompiled) parser.
 simulation: simulated seconds per wall second of the default scenario with the C core in
   every node and the host in the loop (target >= 20x), against the arena alone (ranging with
   no host polling), so the host's share of the simulation is visible.
@@ -140,8 +141,26 @@ def run(print_fn: Callable[[str], None] = print, seconds: float = 10.0) -> dict:
     print_fn(f"pipeline (ekf): {ekf.us_per_poll:.0f} us of CPU per poll = {ekf.core_share_at_15ms:.2%} of one core at "
              f"15 ms ({ekf.fixes_per_s:.0f} fixes/s); seed method on the same tape {seed.us_per_poll:.0f} us "
              f"(ekf / seed {ekf.us_per_poll / seed.us_per_poll:.2f})")
+    dec = bench_decode()
+    print_fn(f"decode: AppDistances.decode {dec['decode_us']:.1f} us, plain construct parse {dec['plain_construct_us']:.1f} us "
+             f"({dec['speedup']:.1f}x faster)")
     full = sim_speed(sc, seconds, with_host=True)
     bare = sim_speed(sc, seconds, with_host=False)
     print_fn(f"simulation: {full:.1f}x real time with the host in the loop, {bare:.1f}x for the arena alone "
              f"(host share of the simulation {1 - full / bare:.0%})")
-    return {"pipeline": [r.to_dict() for r in rows], "sim_speed_x": full, "sim_speed_arena_only_x": bare}
+    return {"pipeline": [r.to_dict() for r in rows], "decode": dec, "sim_speed_x": full, "sim_speed_arena_only_x": bare}
+
+
+def bench_decode(repeats: int = 5, number: int = 2000) -> dict:
+    """AppDistances.decode (construct's compiled parser plus the dataclass) against parsing the
+    same bytes with the plain, uncompiled construct Struct, in the same run."""
+    import timeit
+
+    from uwbloc.protocol import AppDistances, DistanceEntry, generated
+
+    data = AppDistances(seq=7, page=0, anchor_total=6, newest_age_ms=3,
+                        entries=tuple(DistanceEntry(4000 + i, 0x03, i) for i in range(6))).encode()
+    plain = generated._CS_APP_DISTANCES.defersubcon
+    ours = min(timeit.repeat(lambda: AppDistances.decode(data), number=number, repeat=repeats)) / number
+    base = min(timeit.repeat(lambda: plain.parse(data), number=number, repeat=repeats)) / number
+    return {"decode_us": ours * 1e6, "plain_construct_us": base * 1e6, "speedup": base / ours}

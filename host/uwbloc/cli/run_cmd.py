@@ -80,10 +80,9 @@ def run(args: argparse.Namespace) -> int:
     pipeline = HostPipeline(transport, anchors, settings, recorder,
                             on_event=None if quiet else lambda e: print(f"t={e.t:7.2f} s  {e.message}", file=sys.stderr))
     record = RunRecord()
-    truth = None
-    if arena is not None:
-        def truth(t: float) -> Any:
-            return arena.crazyflie.truth(transport.arena_time(t))  # type: ignore[attr-defined]
+    def truth_at(t: float) -> Any:
+        return arena.crazyflie.truth(transport.arena_time(t))[0]  # type: ignore[attr-defined]
+    truth = truth_at if arena is not None else None
     last_status = time.monotonic()
     wall0 = time.monotonic()
     interrupted = False
@@ -91,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         for pose in pipeline.run(args.duration):
             if poses is not None:
                 poses.row(_pose_row(pose))
-            record.add(pose.t, pose.position, pose.status, truth(pose.t)[0] if truth else None)
+            record.add(pose.t, pose.position, pose.status, truth(pose.t) if truth else None)
             if not quiet and time.monotonic() - last_status >= 1.0:
                 last_status = time.monotonic()
                 p = pose.position

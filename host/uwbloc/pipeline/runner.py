@@ -16,7 +16,7 @@ from uwbloc.anchors import AnchorSet
 from uwbloc.estimate.config import LocalizerConfig
 from uwbloc.estimate.localizer import Localizer
 from uwbloc.estimate.status import AnchorMonitor, StatusEvent
-from uwbloc.estimate.types import CORRECTED, RangeBatch
+from uwbloc.estimate.types import RangeBatch
 from uwbloc.link.transport import Transport
 from uwbloc.recording import Recorder
 
