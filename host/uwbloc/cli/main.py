@@ -6,13 +6,19 @@ Bad input of any kind ends in one line on stderr and exit code 2, never a traceb
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Sequence
 
-from . import bench_cmd, replay_cmd, run_cmd, sim_cmd
 from .errors import user_error_types
 
-COMMANDS = (sim_cmd, replay_cmd, run_cmd, bench_cmd)
+# One module per command (uwbloc.cli.<name>), in the order `uwbloc --help` lists them.
+COMMAND_MODULES = (
+    "sim_cmd",
+    "replay_cmd",
+    "run_cmd",
+    "bench_cmd",
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -28,8 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     from uwbloc import __version__
     parser.add_argument("--version", action="version", version=f"uwbloc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for cmd in COMMANDS:
-        cmd.add_parser(sub)
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__package__}.{name}").add_parser(sub)
     return parser
 
 

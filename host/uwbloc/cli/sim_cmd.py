@@ -8,9 +8,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from uwbloc.anchors import load_anchors
 from uwbloc.estimate.config import describe
 from uwbloc.scenario import Scenario, default_text, load_scenario
 
+from .config_file import load_host_config
 from .errors import UserError
 from uwbloc.sim.session import SimSession
 
@@ -26,6 +28,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
     p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
     p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
+    p.add_argument("--anchors", metavar="FILE", help="anchors file the host uses (e.g. from `uwbloc calibrate`); "
+                                                     "the simulated anchors stay where the scenario puts them")
+    p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section), replacing the scenario's")
     p.add_argument("--print-scenario", action="store_true", help="print the default scenario and exit")
     p.add_argument("--print-host-config", action="store_true", help="print every host (localizer) key with its default")
     p.add_argument("--quiet", action="store_true", help="no progress or status lines")
@@ -63,7 +68,10 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(describe())
         return 0
     sc = apply_overrides(load_scenario(args.scenario), args.duration, args.seed)
-    session = SimSession(sc, out=args.out, quiet=args.quiet)
+    if args.config:
+        sc = dataclasses.replace(sc, host=load_host_config(args.config))
+    host_anchors = load_anchors(args.anchors) if args.anchors else None
+    session = SimSession(sc, out=args.out, quiet=args.quiet, host_anchors=host_anchors)
     metrics = session.run()
     print(session.summary(metrics))
     write_json(metrics, args.json)

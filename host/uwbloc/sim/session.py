@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from uwbloc.anchors import save_anchors
+from uwbloc.anchors import AnchorSet, save_anchors
+from uwbloc.configfile import ConfigError
 from uwbloc.estimate.status import StatusEvent
 from uwbloc.pipeline.runner import HostPipeline
 from uwbloc.protocol import PROTO_VERSION
@@ -23,8 +24,14 @@ from .link import SimTransport
 
 
 class SimSession:
-    def __init__(self, scenario: Scenario, out: str | Path | None = None, quiet: bool = False) -> None:
+    def __init__(self, scenario: Scenario, out: str | Path | None = None, quiet: bool = False,
+                 host_anchors: AnchorSet | None = None) -> None:
+        """host_anchors: the anchor positions the host believes (default: the true ones)."""
         self.scenario = scenario
+        self.host_anchors = host_anchors if host_anchors is not None else scenario.anchors
+        if set(self.host_anchors.ids) != set(scenario.anchors.ids):
+            raise ConfigError(f"the anchors file has anchors {sorted(self.host_anchors.ids)}, "
+                              f"the arena {sorted(scenario.anchors.ids)}")
         self.quiet = quiet
         self.arena = Arena(scenario.arena)
         self.transport = SimTransport(self.arena, scenario.link, seed=scenario.arena.seed + 1)
@@ -32,9 +39,9 @@ class SimSession:
         if out is not None:
             self.recorder = Recorder(out, {"source": "sim", "scenario": scenario.mapping,
                                            "proto_version": PROTO_VERSION})
-            save_anchors(Path(out) / "anchors.yaml", scenario.anchors)
+            save_anchors(Path(out) / "anchors.yaml", self.host_anchors)
             self.arena.crazyflie.on_ranging = self._record_ranging
-        self.pipeline = HostPipeline(self.transport, scenario.anchors, scenario.host, self.recorder,
+        self.pipeline = HostPipeline(self.transport, self.host_anchors, scenario.host, self.recorder,
                                      on_event=self._print_event)
         self.truth = TruthCache(self.arena.crazyflie.truth)
         self.record = RunRecord()
@@ -95,7 +102,7 @@ class SimSession:
                 inl = err[np.abs(err) < 0.3] if err.size else err
                 corrected = e.corrections
                 if host_corrections is not None:
-                    corrected += int(host_corrections[self.scenario.anchors.ids.index(e.anchor_id)])
+                    corrected += int(host_corrections[self.host_anchors.ids.index(e.anchor_id)])
                 out[str(e.anchor_id)] = {
                     "rangings": e.rangings,
                     "bad_readings": e.failures,
