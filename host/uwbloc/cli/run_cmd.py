@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import time
 from pathlib import Path
@@ -61,9 +62,20 @@ def open_uri(args: argparse.Namespace) -> tuple[Transport, AnchorSet, Any]:
         raise UserError("--scenario is for --uri sim:// only")
     if not args.anchors:
         raise UserError(f"--anchors FILE is needed with --uri {uri}")
-    from uwbloc.link.uri import open_transport
+    from uwbloc.link.cflib_link import ReconnectingTransport
+    from uwbloc.link.uri import make_transport
 
-    return open_transport(uri), load_anchors(args.anchors), None
+    anchors = load_anchors(args.anchors)
+    logging.getLogger("uwbloc.link").setLevel(logging.ERROR)  # link events are printed below, once
+    # A lost link (a Crazyflie reboot, a restarted simulator) is retried for 30 s, then fatal.
+    transport = ReconnectingTransport(make_transport(uri), retry_for_s=30.0, retry_open=True,
+                                      on_event=None if args.quiet else _link_event)
+    return transport, anchors, None
+
+
+def _link_event(ev: Any) -> None:
+    if ev.kind != "attempt_failed":  # retries every backoff step: the outcome is what matters
+        print(f"link {ev.kind.replace('_', ' ')}: {ev.message}", file=sys.stderr)
 
 
 def run(args: argparse.Namespace) -> int:

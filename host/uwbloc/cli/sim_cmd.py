@@ -5,6 +5,7 @@ import argparse
 import dataclasses
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section), replacing the scenario's")
     p.add_argument("--print-scenario", action="store_true", help="print the default scenario and exit")
     p.add_argument("--print-host-config", action="store_true", help="print every host (localizer) key with its default")
+    p.add_argument("--serve-udp", type=int, metavar="PORT",
+                   help="serve the simulated Crazyflie over CRTP/UDP on 127.0.0.1:PORT in real time (for "
+                        "`uwbloc run --uri udp://127.0.0.1:PORT` or any cflib client) until --duration or Ctrl-C")
     p.add_argument("--quiet", action="store_true", help="no progress or status lines")
     p.set_defaults(func=run)
 
@@ -60,6 +64,28 @@ def write_json(metrics: dict[str, Any], target: str | None) -> None:
         raise UserError(f"cannot write {target}: {e.strerror or e}") from None
 
 
+def serve_udp(sc: Scenario, port: int, duration: float | None, quiet: bool) -> int:
+    """The arena's Crazyflie as a CRTP server on loopback, in real time."""
+    from uwbloc.sim.arena import Arena
+    from uwbloc.sim.crtp_arena import serve_arena
+
+    if not 0 < port < 65536:
+        raise UserError(f"--serve-udp {port}: not a UDP port (1-65535)")
+    server = serve_arena(Arena(sc.arena), port)
+    server.start()
+    if not quiet:
+        print(f"serving the simulated Crazyflie on {server.uri} (Ctrl-C to stop)", file=sys.stderr)
+    t_end = None if duration is None else time.monotonic() + duration
+    try:
+        while t_end is None or time.monotonic() < t_end:
+            time.sleep(0.05 if t_end is None else min(0.05, max(0.0, t_end - time.monotonic())))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     if args.print_scenario:
         sys.stdout.write(default_text())
@@ -70,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
     sc = apply_overrides(load_scenario(args.scenario), args.duration, args.seed)
     if args.config:
         sc = dataclasses.replace(sc, host=load_host_config(args.config))
+    if args.serve_udp is not None:
+        return serve_udp(sc, args.serve_udp, args.duration, args.quiet)
     host_anchors = load_anchors(args.anchors) if args.anchors else None
     session = SimSession(sc, out=args.out, quiet=args.quiet, host_anchors=host_anchors)
     metrics = session.run()

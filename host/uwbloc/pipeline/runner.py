@@ -70,6 +70,7 @@ class HostPipeline:
         self._callbacks: list[Callable[[Pose], None]] = []
         self._attitude: Attitude | None = None
         self._started = False
+        self._restored = 0
 
     def on_pose(self, callback: Callable[[Pose], None]) -> None:
         self._callbacks.append(callback)
@@ -100,6 +101,11 @@ class HostPipeline:
 
     def step(self) -> Pose | None:
         """One poll and everything after it."""
+        restored = getattr(getattr(self.transport, "stats", None), "restored", 0)
+        if restored != self._restored:  # a new connection may be a rebooted deck: configure it again
+            self._restored = restored
+            s = self.settings
+            self.poller.configure(self.anchors.ids, s.onboard_threshold_mm, s.onboard_rho_permille)
         snap = self.poller.poll()
         if snap is None:
             return None
