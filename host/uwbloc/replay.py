@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uwbloc.core.engines import TagEngine, TagSettings
+from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
 from uwbloc.link.transport import Clock, LinkError, Transport
 from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID
 
@@ -112,28 +112,6 @@ def truth_at(times: np.ndarray, positions: np.ndarray) -> Callable[[float], tupl
     return at
 
 
-class _NoRadio:
-    """The replayed deck never ranges: its table is fed from the log."""
-
-    def tx_start(self, frame: bytes, flags: int) -> int:
-        return -10
-
-    def rx_start(self) -> int:
-        return 0
-
-    def trx_off(self) -> None:
-        pass
-
-    def rx_frame(self) -> bytes | None:
-        return None
-
-    def tx_timestamp(self) -> int:
-        return 0
-
-    def rx_timestamp(self) -> int:
-        return 0
-
-
 class _LogClock:
     def __init__(self, t0: float) -> None:
         self.t = t0
@@ -150,7 +128,7 @@ class ReplayTransport(Transport):
 
     def __init__(self, log: RangeLog, anchor_ids: tuple[int, ...], stale_us: int = 300_000) -> None:
         self.log = log
-        self.deck = TagEngine(_NoRadio(), TagSettings(pan_id=PAN_ID, address=ADDR_TAG_BASE, anchor_ids=anchor_ids,
+        self.deck = TagEngine(NullRadio(), TagSettings(pan_id=PAN_ID, address=ADDR_TAG_BASE, anchor_ids=anchor_ids,
                                                       stale_us=stale_us))
         self._index = {a: i for i, a in enumerate(anchor_ids)}
         self._next = 0
@@ -191,7 +169,7 @@ def run_replay(anchors: "AnchorSet", log: RangeLog, settings: "HostSettings", ou
     """Replay `log` through the pipeline, write estimates to `out`; returns the metrics."""
     from uwbloc.pipeline.runner import HostPipeline
     from uwbloc.recording import CsvSink
-    from uwbloc.report import RunRecord, accuracy, timing
+    from uwbloc.report import RunRecord, pipeline_metrics
 
     transport = ReplayTransport(log, anchors.ids)
     pipeline = HostPipeline(transport, anchors, settings)
@@ -212,17 +190,9 @@ def run_replay(anchors: "AnchorSet", log: RangeLog, settings: "HostSettings", ou
     finally:
         sink.close()
         pipeline.close()
-    st = pipeline.stats
-    metrics: dict = {"source": "replay", "poses": st.poses, "ok_poses": st.ok_poses, "duration_s": duration}
-    if record.truth:
-        metrics.update(accuracy(record, anchors, settings.localizer.range_std_m))
-    metrics.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
-    ps = pipeline.poller.stats
-    metrics["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
-                       "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
+    metrics: dict = {"source": "replay", "duration_s": duration}
+    metrics.update(pipeline_metrics(pipeline, record, anchors, settings.localizer.range_std_m))
     metrics["anchors"] = anchor_counts(log, anchors.ids, pipeline)
-    metrics["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
-                         for e in pipeline.events]
     return metrics
 
 

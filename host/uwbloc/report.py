@@ -62,6 +62,22 @@ def timing(latency_s: list[float], processing_s: list[float], update_rate_hz: fl
     }
 
 
+def pipeline_metrics(pipeline: Any, record: RunRecord, anchors: AnchorSet, sigma: float) -> dict[str, Any]:
+    """Everything a run of a HostPipeline is scored by; accuracy only where truth was paired.
+    `anchors` are the true positions (for the bound), `sigma` the range noise."""
+    st, ps = pipeline.stats, pipeline.poller.stats
+    m: dict[str, Any] = {"poses": st.poses, "ok_poses": st.ok_poses}
+    if record.truth:
+        m.update(accuracy(record, anchors, sigma))
+    m.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
+    m["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
+                 "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
+    m["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
+                   for e in pipeline.events]
+    m["status"] = {s: record.status.count(s) for s in sorted(set(record.status))}
+    return m
+
+
 def _ms(x: float | None) -> float | None:
     return None if x is None else x * 1e3
 

@@ -11,7 +11,8 @@ from uwbloc.core.engines import TagEngine, TagSettings
 from uwbloc.link.cflib_link import CflibTransport
 from uwbloc.protocol import (ADDR_TAG_BASE, PAN_ID, AppAttitude, AppConfig, AppDistances, AppPoll, AppStats,
                              PollKind, decode_app)
-from uwbloc.sim.crtp_bench import REQUIRED_ROUND_TRIPS_PER_S, _QuietRadio, bench_udp_link
+from uwbloc.core.engines import NullRadio
+from uwbloc.sim.crtp_bench import REQUIRED_ROUND_TRIPS_PER_S, bench_udp_link
 from uwbloc.sim.crtp_plugin import tag_engine_plugin
 from uwbloc.sim.crtp_server import CrtpUdpServer
 
@@ -21,7 +22,7 @@ ATTITUDE = (5, 1234, 1.5, -2.25, 90.0)
 
 @pytest.fixture
 def engine() -> TagEngine:
-    return TagEngine(_QuietRadio(), TagSettings(pan_id=PAN_ID, address=ADDR_TAG_BASE, anchor_ids=(1, 2, 3),
+    return TagEngine(NullRadio(), TagSettings(pan_id=PAN_ID, address=ADDR_TAG_BASE, anchor_ids=(1, 2, 3),
                                                 threshold_mm=300, rho_permille=500))
 
 

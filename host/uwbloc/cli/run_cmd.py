@@ -14,7 +14,7 @@ from uwbloc.pipeline.pose import Pose
 from uwbloc.pipeline.runner import HostPipeline
 from uwbloc.protocol import PROTO_VERSION
 from uwbloc.recording import CsvSink, Recorder
-from uwbloc.report import RunRecord, accuracy, table, timing
+from uwbloc.report import RunRecord, pipeline_metrics, table
 
 from .config_file import load_host_config
 from .errors import UserError
@@ -114,18 +114,9 @@ def run(args: argparse.Namespace) -> int:
         pipeline.close()
         if poses is not None:
             poses.close()
-    st = pipeline.stats
-    metrics: dict[str, Any] = {"source": args.uri, "poses": st.poses, "ok_poses": st.ok_poses,
-                               "wall_s": time.monotonic() - wall0}
-    if record.truth:
-        metrics.update(accuracy(record, anchors, settings.localizer.range_std_m))
-    metrics.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
-    ps = pipeline.poller.stats
-    metrics["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
-                       "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
-    metrics["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
-                         for e in pipeline.events]
-    print(table(metrics, f"uwbloc run: {args.uri}, {st.poses} poses in {metrics['wall_s']:.1f} s"))
+    metrics: dict[str, Any] = {"source": args.uri, "wall_s": time.monotonic() - wall0}
+    metrics.update(pipeline_metrics(pipeline, record, anchors, settings.localizer.range_std_m))
+    print(table(metrics, f"uwbloc run: {args.uri}, {metrics['poses']} poses in {metrics['wall_s']:.1f} s"))
     write_json(metrics, args.json)
     return 130 if interrupted else 0
 

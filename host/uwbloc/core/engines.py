@@ -34,6 +34,29 @@ class RadioPort(Protocol):
     def rx_timestamp(self) -> int: ...
 
 
+class NullRadio:
+    """A radio that hears nothing and whose transmissions go nowhere: a tag engine on it only
+    answers the app channel, from a distance table fed by hand (replays, link benchmarks)."""
+
+    def tx_start(self, frame: bytes, flags: int) -> int:
+        return 0
+
+    def rx_start(self) -> int:
+        return 0
+
+    def trx_off(self) -> None:
+        pass
+
+    def rx_frame(self) -> bytes | None:
+        return None
+
+    def tx_timestamp(self) -> int:
+        return 0
+
+    def rx_timestamp(self) -> int:
+        return 0
+
+
 # --- the ops table's Python side: `user` is a cffi handle on the RadioPort
 
 

@@ -74,40 +74,18 @@ def measure_round_trips(transport: Transport, requests: Sequence[bytes], *, dura
                            getattr(transport, "connect_time_s", None))
 
 
-class _QuietRadio:
-    """A DW1000 that never hears anything: the tag engine then only answers the app channel."""
-
-    def tx_start(self, frame: bytes, flags: int) -> int:
-        return 0
-
-    def rx_start(self) -> int:
-        return 0
-
-    def trx_off(self) -> None:
-        pass
-
-    def rx_frame(self) -> bytes | None:
-        return None
-
-    def tx_timestamp(self) -> int:
-        return 0
-
-    def rx_timestamp(self) -> int:
-        return 0
-
-
 def bench_udp_link(duration_s: float = 1.0, *, cache_dir: str | Path | None = None,
                    anchors: int = 6) -> RoundTripReport:
     """Serve a tag engine on an ephemeral loopback port and poll it through real cflib, a
     distances poll and an attitude poll in turn, as the pose loop does."""
-    from uwbloc.core.engines import TagEngine, TagSettings
+    from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
     from uwbloc.link.cflib_link import CflibTransport
     from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID, AppPoll, PollKind
 
     from .crtp_plugin import tag_engine_plugin
     from .crtp_server import CrtpUdpServer
 
-    engine = TagEngine(_QuietRadio(), TagSettings(pan_id=PAN_ID, address=ADDR_TAG_BASE,
+    engine = TagEngine(NullRadio(), TagSettings(pan_id=PAN_ID, address=ADDR_TAG_BASE,
                                                   anchor_ids=tuple(range(1, anchors + 1))))
     plugin = tag_engine_plugin(engine, attitude=lambda now: (1, int(now * 1000) & 0xFFFFFFFF, 0.5, -1.0, 90.0))
     requests = [AppPoll(what=PollKind.DISTANCES).encode(), AppPoll(what=PollKind.ATTITUDE).encode()]

@@ -15,7 +15,7 @@ from uwbloc.estimate.status import StatusEvent
 from uwbloc.pipeline.runner import HostPipeline
 from uwbloc.protocol import PROTO_VERSION
 from uwbloc.recording import Recorder
-from uwbloc.report import RunRecord, accuracy, table, timing
+from uwbloc.report import RunRecord, pipeline_metrics, table
 from uwbloc.scenario import Scenario
 from uwbloc.truth import TruthCache
 
@@ -116,17 +116,9 @@ class SimSession:
 
     def metrics(self) -> dict[str, Any]:
         sc = self.scenario
-        st, ps = self.pipeline.stats, self.pipeline.poller.stats
-        m: dict[str, Any] = {"source": sc.source, "duration_s": sc.duration_s, "seed": sc.arena.seed,
-                             "poses": st.poses, "ok_poses": st.ok_poses}
-        m.update(accuracy(self.record, sc.anchors, sc.arena.radio.range_noise_m or 1e-3))
-        m.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
-        m["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
-                     "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
+        m: dict[str, Any] = {"source": sc.source, "duration_s": sc.duration_s, "seed": sc.arena.seed}
+        m.update(pipeline_metrics(self.pipeline, self.record, sc.anchors, sc.arena.radio.range_noise_m or 1e-3))
         m["anchors"] = self.anchor_stats()
-        m["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
-                       for e in self.pipeline.events]
-        m["status"] = {s: self.record.status.count(s) for s in sorted(set(self.record.status))}
         m["sim_speed_x"] = sc.duration_s / self.wall_s if self.wall_s > 0 else None
         m["frames"] = {"on_air": self.arena.medium.frames_on_air, "collisions": self.arena.medium.collisions}
         return m
