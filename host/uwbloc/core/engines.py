@@ -6,6 +6,7 @@ fake): the C engines call its methods through the ops table in core_glue.c.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Protocol
@@ -96,11 +97,27 @@ def py_radio_rx_timestamp(user):  # type: ignore[no-untyped-def]
     return ffi.from_handle(user).rx_timestamp()
 
 
-class _Bound:
-    """Keeps a RadioPort's cffi handle alive as long as the engine that uses it."""
+class CRadio:
+    """A radio whose ops are C over a `struct sim_radio` (simradio_glue.c): the engine calling
+    it never re-enters Python. The owner fills `state` before an event and collects a pending
+    transmission after it (the simulator's medium does)."""
 
-    def __init__(self, port: RadioPort) -> None:
+    def __init__(self) -> None:
+        self.state = ffi.new("struct sim_radio *")
+        self.radio = ffi.new("struct radio *")
+        self.radio.ops = lib.sim_radio_ops()
+        self.radio.user = self.state
+
+
+class _Bound:
+    """The `struct radio` an engine gets: a CRadio's own, or Python callbacks on a RadioPort
+    (kept alive, with its cffi handle, as long as the engine)."""
+
+    def __init__(self, port: RadioPort | CRadio) -> None:
         self.port = port
+        if isinstance(port, CRadio):
+            self.radio = port.radio
+            return
         self._handle = ffi.new_handle(port)
         self.radio = ffi.new("struct radio *")
         self.radio.ops = lib.uwbloc_py_radio_ops()
@@ -144,7 +161,7 @@ class TableEntry:
 class TagEngine:
     """The Crazyflie's ranging engine and distance table, as the deck firmware runs them."""
 
-    def __init__(self, port: RadioPort, settings: TagSettings) -> None:
+    def __init__(self, port: RadioPort | CRadio, settings: TagSettings) -> None:
         self._bound = _Bound(port)
         self.settings = settings
         cfg = ffi.new("struct tag_config *")
@@ -197,22 +214,52 @@ class TagEngine:
 
 
 @dataclass(frozen=True)
+class LocalizeSettings:
+    """Self-localization timing (struct localize_config); 0 picks the firmware's default."""
+    reply_timeout_us: int = 0
+    antenna_delay_ticks: int = 0      # as TagSettings: what the initiator subtracts in software
+    ranging_gap_us: int = 0
+    ack_timeout_us: int = 0
+    token_tries: int = 0
+    attempts_per_ranging: int = 0
+
+
+def _localize_config(c: object, pan_id: int, address: int, s: LocalizeSettings) -> None:
+    c.twr.pan_id = pan_id  # type: ignore[attr-defined]
+    c.twr.address = address  # type: ignore[attr-defined]
+    c.twr.reply_timeout_us = s.reply_timeout_us  # type: ignore[attr-defined]
+    c.twr.antenna_delay_ticks = s.antenna_delay_ticks  # type: ignore[attr-defined]
+    c.ranging_gap_us = s.ranging_gap_us  # type: ignore[attr-defined]
+    c.ack_timeout_us = s.ack_timeout_us  # type: ignore[attr-defined]
+    c.token_tries = s.token_tries  # type: ignore[attr-defined]
+    c.attempts_per_ranging = s.attempts_per_ranging  # type: ignore[attr-defined]
+
+
+def _localize_counters(le: object) -> dict[str, int]:
+    c = le.count  # type: ignore[attr-defined]
+    return {k: int(getattr(c, k)) for k in
+            ("rangings", "failures", "reports", "tokens_taken", "tokens_sent", "duplicates", "ignored")}
+
+
+@dataclass(frozen=True)
 class AnchorSettings:
     pan_id: int
     address: int
     final_timeout_us: int = 2000
+    localize: LocalizeSettings = LocalizeSettings()
 
 
 class AnchorEngine:
     """An anchor's responder, as the anchor firmware runs it."""
 
-    def __init__(self, port: RadioPort, settings: AnchorSettings) -> None:
+    def __init__(self, port: RadioPort | CRadio, settings: AnchorSettings) -> None:
         self._bound = _Bound(port)
         self.settings = settings
         cfg = ffi.new("struct anchor_config *")
         cfg.pan_id = settings.pan_id
         cfg.address = settings.address
         cfg.final_timeout_us = settings.final_timeout_us
+        _localize_config(cfg.localize, settings.pan_id, settings.address, settings.localize)
         self.ctx = ffi.new("struct anchor_engine *")
         _check(lib.anchor_engine_init(self.ctx, cfg, self._bound.radio[0]), "anchor_engine_init")
         self.on_event = functools.partial(lib.anchor_engine_on_event, self.ctx)
@@ -221,3 +268,60 @@ class AnchorEngine:
     def counters(self) -> dict[str, int]:
         c = self.ctx.count
         return {"pings": c.pings, "reports": c.reports, "timeouts": c.timeouts, "ignored": c.ignored}
+
+    @property
+    def localize_counters(self) -> dict[str, int]:
+        """The self-localization engine's counters (turns, rangings, tokens)."""
+        return _localize_counters(self.ctx.localize)
+
+    @property
+    def localizing(self) -> bool:
+        """The anchor holds or is passing the self-localization token."""
+        return bool(lib.localize_engine_active(ffi.addressof(self.ctx.localize)))
+
+
+@ffi.def_extern()
+def py_base_sink_send(user, msg, length):  # type: ignore[no-untyped-def]
+    return ffi.from_handle(user)(ffi.buffer(msg, length)[:])
+
+
+class BaseBridge:
+    """The base station's core (base_bridge.c): the token sequence and the forwarding of the
+    anchors' reports. `sink(message)` receives every serial message it sends ([type][fields],
+    unframed; the platform frames it) and returns 0 or a negative error."""
+
+    def __init__(self, port: RadioPort | CRadio, settings: LocalizeSettings, sink: Callable[[bytes], int],
+                 pan_id: int, address: int, silence_margin_us: int = 0) -> None:
+        self._bound = _Bound(port)
+        self._sink = sink
+        self._sink_handle = ffi.new_handle(sink)
+        cfg = ffi.new("struct base_bridge_config *")
+        _localize_config(cfg.token, pan_id, address, settings)
+        cfg.silence_margin_us = silence_margin_us
+        self.ctx = ffi.new("struct base_bridge *")
+        _check(lib.uwbloc_py_base_bridge_init(self.ctx, cfg, self._bound.radio[0], self._sink_handle),
+               "base_bridge_init")
+        self._start = ffi.new("struct proto_serial_start_localize *")
+        self.on_event = functools.partial(lib.base_bridge_on_event, self.ctx)
+
+    def start(self, message: bytes, now_us: int) -> int:
+        """A serial_start_localize message from the host: 0, or the negative error the platform
+        answers with serial_error (decode errors included, as the firmware's main loop does)."""
+        err = int(lib.proto_serial_start_localize_decode(self._start, message, len(message)))
+        if err < 0:
+            return err
+        return int(lib.base_bridge_start(self.ctx, self._start, now_us))
+
+    @property
+    def state(self) -> int:
+        """PROTO_BASE_STATE_*: what the platform reports in serial_status."""
+        return int(self.ctx.state)
+
+    @property
+    def deadline(self) -> int:
+        return int(lib.base_bridge_deadline(self.ctx))
+
+    @property
+    def counters(self) -> dict[str, int]:
+        c = self.ctx.count
+        return {k: int(getattr(c, k)) for k in ("uwb_rx", "forwarded", "ignored", "sink_errors", "sessions", "gave_up")}

@@ -11,13 +11,16 @@ from dataclasses import dataclass, field
 
 from uwbloc.anchors import AnchorSet
 from uwbloc.core.engines import AnchorEngine, AnchorSettings, RadioEvent, TagEngine, TagSettings
-from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID
+from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID, AppType, PollKind
 
 from .attitude import AttitudeModel, OnboardAttitude, true_attitude
 from .clock import WRAP, DeviceClock
 from .events import EventLoop
 from .medium import Medium, RadioModel, RadioNode
 from .trajectory import Trajectory, TrajectoryConfig
+
+
+_ATTITUDE_POLL = bytes([AppType.POLL, PollKind.ATTITUDE])
 
 
 @dataclass(frozen=True)
@@ -74,6 +77,7 @@ class SimCrazyflie:
             ranging_gap_us=fw.ranging_gap_us, threshold_mm=fw.threshold_mm, rho_permille=fw.rho_permille,
             stale_us=fw.stale_us))
         self.node.engine = self.engine
+        self._table = self.engine.ctx.table  # a view into the engine's struct, read after every event
         self.node.on_delivered = self._log_ranging
         self.attitude = OnboardAttitude(self.trajectory, cfg.attitude, arena.rng)
         self.rangings: list[Ranging] = []
@@ -81,7 +85,7 @@ class SimCrazyflie:
         self._seq = 0
 
     def _log_ranging(self) -> None:
-        seq = self.engine.ctx.table.seq
+        seq = self._table.seq
         if seq != self._seq:
             self._seq = seq
             target, mm, _ = self.engine.last_result
@@ -92,7 +96,9 @@ class SimCrazyflie:
 
     def handle_app(self, request: bytes) -> bytes:
         t = self.arena.loop.now
-        return self.engine.handle_app(request, round(t * 1e6), self.attitude.sample(t))
+        # The deck reads its attitude estimator only when it is asked for it.
+        asks_attitude = request[:2] == _ATTITUDE_POLL
+        return self.engine.handle_app(request, round(t * 1e6), self.attitude.sample(t) if asks_attitude else None)
 
     def truth(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """Position (m) and attitude (deg) at time t."""

@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from uwbloc.core.engines import NEVER, RX_AFTER, RadioEvent
+from uwbloc.core import ffi
+from uwbloc.core.engines import NEVER, RX_AFTER, CRadio, RadioEvent
 from uwbloc.protocol import ADDR_BROADCAST, SPEED_OF_LIGHT_MPS, TICK_HZ
 from uwbloc.protocol.fcs import fcs_append, fcs_check
 
@@ -35,7 +36,6 @@ from .clock import WRAP, DeviceClock
 from .events import EventLoop
 from .phy import PhyMode
 
-ERR_RADIO = -10
 M_PER_TICK = SPEED_OF_LIGHT_MPS / TICK_HZ
 # Var(DS-TWR tof) = 0.375 * Var(rx stamp): the three receive stamps T2, T4, T6 enter the
 # time of flight with weights 1/4, 1/2, 1/4 (equal replies), TX stamps are exact.
@@ -78,12 +78,15 @@ class _Incoming:
     rx_ticks: float       # digital RMARKER time on the receiver's clock, before jitter
 
 
-class RadioNode:
-    """One DW1000 and its microcontroller: the RadioPort the C engine drives."""
+class RadioNode(CRadio):
+    """One DW1000 and its microcontroller. The C engine drives the radio through C ops on this
+    node's `struct sim_radio` (CRadio); after every engine call the node hands a pending
+    transmission to the medium."""
 
     def __init__(self, medium: "Medium", name: str, address: int, pan_id: int, clock: DeviceClock,
                  position: Callable[[float], tuple[float, float, float]], tx_delay_ticks: float, rx_delay_ticks: float,
                  programmed_delay_ticks: int = 0) -> None:
+        super().__init__()
         self.medium, self.name, self.address, self.pan_id = medium, name, address, pan_id
         self.clock, self.position = clock, position
         self.tx_delay_s = tx_delay_ticks / TICK_HZ
@@ -92,54 +95,32 @@ class RadioNode:
         self.engine: object = None
         self.on_delivered: Callable[[], None] | None = None  # observer, after each engine call
         self.powered = True
-        self.rx_on = False
         self.rx_on_since = 0.0
-        self.transmitting_until = -1.0
-        self.rx_buf: bytes | None = None
-        self.rx_ts = 0
-        self.tx_ts = 0
         self._timer_at: int | None = None  # µs of the pending timer event
         self._timer_gen = 0
         self._deadline = NEVER              # what the engine last asked for
         self.frames_sent = 0
         self.frames_received = 0
 
-    # --- RadioPort (called by the C engine)
-    def tx_start(self, frame: bytes, flags: int) -> int:
-        loop = self.medium.loop
-        if not self.powered or self.transmitting_until > loop.now:
-            return ERR_RADIO
-        self.rx_on = False
-        latency = self.medium.mcu_latency_s()
-        self.medium.transmit(self, frame, loop.now + latency, bool(flags & RX_AFTER))
-        return 0
-
-    def rx_start(self) -> int:
-        if not self.powered:
-            return ERR_RADIO
-        if not self.rx_on:
-            self.rx_on = True
-            self.rx_on_since = self.medium.loop.now
-        return 0
-
-    def trx_off(self) -> None:
-        self.rx_on = False
-
-    def rx_frame(self) -> bytes | None:
-        return self.rx_buf
-
-    def tx_timestamp(self) -> int:
-        return self.tx_ts
-
-    def rx_timestamp(self) -> int:
-        return self.rx_ts
+    @property
+    def rx_on(self) -> bool:
+        return bool(self.state.rx_enabled)
 
     # --- engine plumbing
     def deliver(self, event: RadioEvent) -> None:
         if not self.powered or self.engine is None:
             return
+        st = self.state
+        was_on = st.rx_enabled
         now = self.medium.loop.now
         deadline = self.engine.on_event(event, round(now * 1e6))  # type: ignore[attr-defined]
+        if st.tx_pending:
+            st.tx_pending = 0
+            st.busy = 1
+            frame = ffi.buffer(st.tx_buf, st.tx_len)[:]
+            self.medium.transmit(self, frame, now + self.medium.mcu_latency_s(), bool(st.tx_flags & RX_AFTER))
+        elif st.rx_enabled and not was_on:
+            self.rx_on_since = now
         if self.on_delivered is not None:
             self.on_delivered()
         self._deadline = deadline
@@ -170,7 +151,9 @@ class RadioNode:
         if on == self.powered:
             return
         self.powered = on
-        self.rx_on = False
+        st = self.state
+        st.rx_enabled = st.tx_pending = 0
+        st.busy = 0 if on else 1
         self._timer_gen += 1
         self._timer_at = None
         self._deadline = NEVER
@@ -180,26 +163,34 @@ class RadioNode:
     # --- medium side
     def _tx_done(self, rx_after: bool) -> None:
         self.frames_sent += 1
-        if rx_after and self.powered:
-            self.rx_on = True
+        if not self.powered:
+            return
+        st = self.state
+        st.busy = 0
+        if rx_after:
+            st.rx_enabled = 1
             self.rx_on_since = self.medium.loop.now
         self.deliver(RadioEvent.PACKET_SENT)
 
     def _frame_end(self, rx: _Incoming) -> None:
-        if not self.powered or not self.rx_on or self.rx_on_since > rx.t_preamble or rx.air.collided:
+        st = self.state
+        if not self.powered or not st.rx_enabled or self.rx_on_since > rx.t_preamble or rx.air.collided:
             return
-        self.rx_on = False  # the DW1000 leaves receive mode after a frame
+        st.rx_enabled = 0  # the DW1000 leaves receive mode after a frame
         outcome = self.medium.frame_outcome(rx.air.frame)
         if outcome is None:  # preamble not detected: the radio saw nothing
-            self.rx_on = True
+            st.rx_enabled = 1
             return
         # An intact frame passes its FCS by construction; only altered ones need the check.
         if outcome is not rx.air.frame and not fcs_check(outcome):
             self.deliver(RadioEvent.RX_FAILED)
             return
         jitter = self.medium.normal() * self.medium.rx_jitter_ticks
-        self.rx_ts = (int(rx.rx_ticks + jitter) - self.programmed_delay) % WRAP
-        self.rx_buf = outcome[:-2]
+        st.rx_ts = (int(rx.rx_ticks + jitter) - self.programmed_delay) % WRAP
+        n = len(outcome) - 2
+        ffi.memmove(st.rx_buf, outcome, n)
+        st.rx_len = n
+        st.rx_valid = 1
         self.frames_received += 1
         self.deliver(RadioEvent.PACKET_RECEIVED)
 
@@ -215,6 +206,8 @@ class Medium:
         self._by_address: dict[int, list[RadioNode]] = {}
         self._nlos: dict[tuple[int, int], tuple[float, float]] = {}
         self._on_air: list[_OnAir] = []
+        self._air_time: dict[int, float] = {}  # frame length -> air time, for this PHY mode
+        self._rmarker_s = model.phy.rmarker_s
         self.frames_on_air = 0
         self.collisions = 0
 
@@ -256,23 +249,28 @@ class Medium:
         return on_air
 
     def transmit(self, src: RadioNode, frame: bytes, t_start: float, rx_after: bool) -> None:
-        phy = self.model.phy
         on_air = fcs_append(frame)
-        duration = phy.air_time_s(len(on_air))
-        t_rmarker = t_start + phy.rmarker_s
-        src.tx_ts = (src.clock.ticks(t_rmarker) + src.programmed_delay) % WRAP
-        src.transmitting_until = t_start + duration
+        duration = self._air_time.get(len(on_air))
+        if duration is None:
+            duration = self._air_time[len(on_air)] = self.model.phy.air_time_s(len(on_air))
+        t_rmarker = t_start + self._rmarker_s
+        src.state.tx_ts = (src.clock.ticks(t_rmarker) + src.programmed_delay) % WRAP
+        t_end = t_start + duration
         self.frames_on_air += 1
-        self.loop.at(t_start + duration, src._tx_done, rx_after)
+        loop = self.loop
+        loop.at(t_end, src._tx_done, rx_after)
 
-        air = _OnAir(src, on_air, t_start, t_start + duration)
-        live = [o for o in self._on_air if o.t_end > t_start]
-        for other in live:
-            if not other.collided:
-                self.collisions += 1
-            other.collided = air.collided = True
-        live.append(air)
-        self._on_air = live
+        air = _OnAir(src, on_air, t_start, t_end)
+        if self._on_air:
+            live = [o for o in self._on_air if o.t_end > t_start]
+            for other in live:
+                if not other.collided:
+                    self.collisions += 1
+                other.collided = air.collided = True
+            live.append(air)
+            self._on_air = live
+        else:
+            self._on_air = [air]
 
         if len(frame) < 7:
             return
@@ -291,4 +289,4 @@ class Medium:
             t_air = d / SPEED_OF_LIGHT_MPS
             rx_digital = t_rmarker + src.tx_delay_s + t_air + node.rx_delay_s
             rx = _Incoming(air, t_start + t_air, float(node.clock.ticks(rx_digital)))
-            self.loop.at(air.t_end + t_air, node._frame_end, rx)
+            loop.at(t_end + t_air, node._frame_end, rx)

@@ -1,0 +1,76 @@
+/* Radio ops over struct sim_radio (see simradio_cdef.h). Host-only: the firmware's radios are
+ * the DW1000 driver. One transmission may be pending per engine call; the medium clears it. */
+#include <string.h>
+
+struct sim_radio {
+	uint8_t rx_buf[128];
+	size_t rx_len;
+	int rx_valid;
+	uint64_t rx_ts;
+	uint64_t tx_ts;
+	uint8_t tx_buf[128];
+	size_t tx_len;
+	unsigned tx_flags;
+	int tx_pending;
+	int rx_enabled;
+	int busy;          /* transmitting, or powered off: a new transmission is refused */
+	uint32_t tx_refused;
+};
+
+static int sim_radio_tx_start(void *user, const uint8_t *frame, size_t len, unsigned flags)
+{
+	struct sim_radio *r = user;
+	if (r->busy || r->tx_pending || len > sizeof r->tx_buf) {
+		r->tx_refused++;
+		return UWBLOC_ERR_RADIO;
+	}
+	memcpy(r->tx_buf, frame, len);
+	r->tx_len = len;
+	r->tx_flags = flags;
+	r->tx_pending = 1;
+	r->rx_enabled = 0; /* half duplex */
+	return 0;
+}
+
+static int sim_radio_rx_start(void *user)
+{
+	struct sim_radio *r = user;
+	if (r->busy && !r->tx_pending)
+		return UWBLOC_ERR_RADIO;
+	r->rx_enabled = 1;
+	return 0;
+}
+
+static void sim_radio_trx_off(void *user)
+{
+	struct sim_radio *r = user;
+	r->rx_enabled = 0;
+}
+
+static int sim_radio_rx_read(void *user, uint8_t *buf, size_t cap)
+{
+	struct sim_radio *r = user;
+	if (!r->rx_valid)
+		return UWBLOC_ERR_STATE;
+	if (r->rx_len > cap)
+		return UWBLOC_ERR_NOSPACE;
+	memcpy(buf, r->rx_buf, r->rx_len);
+	return (int)r->rx_len;
+}
+
+static uwb_ts sim_radio_tx_timestamp(void *user)
+{
+	return ((struct sim_radio *)user)->tx_ts;
+}
+
+static uwb_ts sim_radio_rx_timestamp(void *user)
+{
+	return ((struct sim_radio *)user)->rx_ts;
+}
+
+static const struct radio_ops sim_radio_ops_table = {
+	sim_radio_tx_start, sim_radio_rx_start, sim_radio_trx_off,
+	sim_radio_rx_read, sim_radio_tx_timestamp, sim_radio_rx_timestamp,
+};
+
+static const struct radio_ops *sim_radio_ops(void) { return &sim_radio_ops_table; }
