@@ -5,6 +5,8 @@ pipeline: the host's own work per poll (decode the replies, localize, judge anch
   so the link and the Crazyflie cost nothing. Reported as the share of one core at the 15 ms
   poll (target < 1 %) and against the seed's method on the same tape.
 decode: the hot path's packet decode against construct's plain (uncompiled) parser.
+link: app-channel round trips per second through real cflib over UDP to the simulated
+  Crazyflie, against the 133/s that 66 poses/s with two polls each need.
 simulation: simulated seconds per wall second of the default scenario with the C core in
   every node and the host in the loop (target >= 20x), against the arena alone (ranging with
   no host polling), so the host's share of the simulation is visible.
@@ -144,11 +146,18 @@ def run(print_fn: Callable[[str], None] = print, seconds: float = 10.0) -> dict:
     dec = bench_decode()
     print_fn(f"decode: AppDistances.decode {dec['decode_us']:.1f} us, plain construct parse {dec['plain_construct_us']:.1f} us "
              f"({dec['speedup']:.1f}x faster)")
+    from uwbloc.sim.crtp_bench import REQUIRED_ROUND_TRIPS_PER_S, bench_udp_link
+
+    udp = bench_udp_link(min(2.0, seconds))
+    print_fn(f"link: {udp.summary()} ({udp.per_s / REQUIRED_ROUND_TRIPS_PER_S:.0f}x the need)")
     full = sim_speed(sc, seconds, with_host=True)
     bare = sim_speed(sc, seconds, with_host=False)
     print_fn(f"simulation: {full:.1f}x real time with the host in the loop, {bare:.1f}x for the arena alone "
              f"(host share of the simulation {1 - full / bare:.0%})")
-    return {"pipeline": [r.to_dict() for r in rows], "decode": dec, "sim_speed_x": full, "sim_speed_arena_only_x": bare}
+    return {"pipeline": [r.to_dict() for r in rows], "decode": dec,
+            "udp_link": {"round_trips_per_s": udp.per_s, "needed_per_s": REQUIRED_ROUND_TRIPS_PER_S,
+                         "p99_ms": udp.p99_ms, "timeouts": udp.timeouts},
+            "sim_speed_x": full, "sim_speed_arena_only_x": bare}
 
 
 def bench_decode(repeats: int = 5, number: int = 2000) -> dict:

@@ -196,29 +196,27 @@ class RangeEkf:
             nu.append(di - rng - off)
         h = np.array(rows)
         nu_v = np.array(nu)
-        p = self.p
-        hp = h @ p
-        prior_var = (np.einsum("ij,ij->i", hp, h) + np.asarray(sigma) ** 2).tolist()
-        # Readings one at a time, the most consistent first, each gated against the state the
-        # ones before it produced: good readings pin position and offset down, so outliers
-        # stand out even when several arrive in one poll (a loose offset prior would otherwise
-        # widen every gate enough to let two NLOS readings through as "offset + z").
-        order = sorted(range(m), key=lambda k: nu[k] * nu[k] / prior_var[k])
         g2 = self.cfg.gate_sigma**2
-        accept = [False] * m
-        dx = np.zeros(self.n)
-        p = p.copy()
-        for k in order:
-            hk = h[k]
-            phk = p @ hk
-            sk = float(hk @ phk) + sigma[k] * sigma[k]
-            innov = nu[k] - float(hk @ dx)
-            if innov * innov > g2 * sk:
-                continue
-            gain = phk / sk
-            dx += gain * innov
-            p -= np.outer(gain, phk)
-            accept[k] = True
+        sig2 = [sg * sg for sg in sigma]
+        hp = h @ self.p
+        s_mat = hp @ h.T
+        prior_var = [sv + s2 for sv, s2 in zip(s_mat.diagonal().tolist(), sig2)]
+        dx, p, accept = None, None, [True] * m
+        if all(v * v <= g2 * pv for v, pv in zip(nu, prior_var)):
+            # Fast path: all readings at once, kept only if every one still fits afterwards.
+            s_mat.flat[:: m + 1] = prior_var
+            try:
+                kt = np.linalg.solve(s_mat, hp)  # K^T = S^-1 H P
+                dx = nu_v @ kt
+                post = (nu_v - h @ dx).tolist()
+                if not all(r * r <= g2 * s2 for r, s2 in zip(post, sig2)):
+                    dx = None
+                else:
+                    p = self.p - hp.T @ kt
+            except np.linalg.LinAlgError:
+                dx = None
+        if dx is None:
+            dx, p, accept = self._sequential(h, nu, prior_var, sig2, g2)
         if not any(accept):
             return accept, nu
         self.x = self.x + dx
@@ -231,6 +229,30 @@ class RangeEkf:
         # Most readings rejected, poll after poll: the track has locked onto something wrong.
         self.rejecting = self.rejecting + 1 if m >= 3 and 2 * n_rej > m else 0
         return accept, (nu_v - h @ dx).tolist()
+
+    def _sequential(self, h: np.ndarray, nu: list[float], prior_var: list[float], sig2: list[float],
+                    g2: float) -> tuple[np.ndarray, np.ndarray, list[bool]]:
+        """Readings one at a time, the most consistent first, each gated against the state the
+        ones before it produced: good readings pin position and offset down, so outliers stand
+        out even when several arrive in one poll (a loose offset prior would otherwise widen
+        every gate enough to let two NLOS readings through as "offset + z")."""
+        m = len(nu)
+        order = sorted(range(m), key=lambda k: nu[k] * nu[k] / prior_var[k])
+        accept = [False] * m
+        dx = np.zeros(self.n)
+        p = self.p.copy()
+        for k in order:
+            hk = h[k]
+            phk = p @ hk
+            sk = float(hk @ phk) + sig2[k]
+            innov = nu[k] - float(hk @ dx)
+            if innov * innov > g2 * sk:
+                continue
+            gain = phk / sk
+            dx += gain * innov
+            p -= np.outer(gain, phk)
+            accept[k] = True
+        return dx, p, accept
 
     # -- output ------------------------------------------------------------------------
 

@@ -178,10 +178,8 @@ class Poller:
                 s.bad_replies += 1
                 return None
         n = len(self.anchor_ids)
-        entries = [e for p in pages for e in p.entries][:n]
-        distances = np.fromiter((e.distance_mm for e in entries), float, n) * 1e-3
-        flags = np.fromiter((e.flags for e in entries), np.int64, n)
-        ages = np.fromiter((e.age_ms for e in entries), float, n) * 1e-3
+        table = np.array([(e.distance_mm, e.flags, e.age_ms) for p in pages for e in p.entries][:n], dtype=float).T
+        distances, flags, ages = table[0] * 1e-3, table[1].astype(np.int64), table[2] * 1e-3
 
         attitude, t_att = None, None
         reply = transport.request(self._poll_att, timeout, accept=lambda b: len(b) > 0 and b[0] in (_ATT, _ERR))
