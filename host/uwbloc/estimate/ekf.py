@@ -24,6 +24,8 @@ import math
 
 import numpy as np
 
+from uwbloc._core import ffi, lib
+
 from .config import LocalizerConfig
 
 
@@ -44,69 +46,24 @@ class RangeEkf:
         self.initialized = False
         self.last_accept_t = -math.inf
         self.rejecting = 0  # consecutive polls in which most readings were rejected
-        n, dims = self.n, self.dims
-        # Constant pieces of F(dt) = I + dt S1 + dt^2/2 S2 and of Q(dt), built once.
-        self._eye = np.eye(n)
-        self._s1 = np.zeros((n, n))
-        self._s2 = np.zeros((n, n))
-        for k in range(dims):
-            self._s1[k, dims + k] = 1.0
-            if self.orders == 3:
-                self._s1[dims + k, 2 * dims + k] = 1.0
-                self._s2[k, 2 * dims + k] = 1.0
-        # Q(dt) = sum_b scale_b dt^pow_b / den_b E_b: continuous white noise on the highest
-        # derivative K = orders - 1 gives, between orders i and j, q dt^(2K+1-i-j) /
-        # ((K-i)! (K-j)! (2K+1-i-j)); the offset is a random walk (pow 1). Kept as flat
-        # indices so that adding Q is one numpy call per prediction.
-        kk = self.orders - 1
-        blocks, pows, scale = [], [], []
-        for i in range(self.orders):
-            for j in range(self.orders):
-                e = np.zeros((n, n))
-                for k in range(dims):
-                    e[i * dims + k, j * dims + k] = 1.0
-                pw = 2 * kk + 1 - i - j
-                blocks.append(e)
-                pows.append(pw)
-                scale.append(self.cfg.accel_noise / (math.factorial(kk - i) * math.factorial(kk - j) * pw))
-        if self.offset:
-            e = np.zeros((n, n))
-            e[-1, -1] = 1.0
-            blocks.append(e)
-            pows.append(1)
-            scale.append(self.cfg.offset_walk)
-        # Flat indices of every block's non-zeros, for P.flat[idx] += coefficients.
-        flat_idx, which = [], []
-        for b, e in enumerate(blocks):
-            nz = np.flatnonzero(e)
-            flat_idx.extend(nz.tolist())
-            which.extend([b] * len(nz))
-        self._q_idx = np.array(flat_idx, dtype=np.intp)
-        self._q_which = np.array(which, dtype=np.intp)
-        self._q_pow = np.array(pows, dtype=float)
-        self._q_scale = np.array(scale)
-        self._q_pp = (scale[0], pows[0])  # position block: cov of the output prediction
-        self._updates = 0
+        if self.n > lib.REKF_MAX_STATE:
+            raise ValueError(f"EKF state of {self.n} exceeds the kernel's {lib.REKF_MAX_STATE}")
+        # The arithmetic (F, Q, the gated update) is the C kernel's (core/rekf_glue.c): Q is
+        # continuous white noise on the highest derivative, the offset a random walk.
+        self._model = ffi.new("struct rekf_model *", {
+            "dims": self.dims, "orders": self.orders, "offset": int(self.offset), "n": self.n,
+            "fixed_z": self.fixed_z, "accel_noise": self.cfg.accel_noise, "offset_walk": self.cfg.offset_walk})
+        self._bind()
 
     # -- model -------------------------------------------------------------------------
 
-    def _f(self, dt: float) -> np.ndarray:
-        f = self._eye + dt * self._s1
-        if self.orders == 3:
-            f = f + (0.5 * dt * dt) * self._s2
-        return f
-
-    def _add_q(self, p: np.ndarray, dt: float) -> None:
-        """p += Q(dt), in place (p must be C-contiguous)."""
-        coeff = (self._q_scale * dt**self._q_pow)[self._q_which]
-        p.flat[self._q_idx] += coeff
+    def _bind(self) -> None:
+        """C views of x and P; both arrays are only ever changed in place from here on."""
+        self._x_c = ffi.from_buffer("double[]", self.x)
+        self._p_c = ffi.from_buffer("double[]", self.p)
 
     def _predict(self, dt: float) -> None:
-        f = self._f(dt)
-        self.x = f @ self.x
-        p = f @ self.p @ f.T
-        self._add_q(p, dt)
-        self.p = p
+        lib.rekf_predict(self._model, self._x_c, self._p_c, dt)
         self.t += dt
 
     # -- lifecycle ---------------------------------------------------------------------
@@ -116,7 +73,7 @@ class RangeEkf:
         """Start a track at a solver fix (velocity zero with a wide prior). offset_cross: the
         fix's position-offset covariance (the two are correlated when solved together)."""
         d = self.dims
-        self.x = np.zeros(self.n)
+        self.x[:] = 0.0
         self.x[:d] = np.asarray(position, dtype=float)[:d]
         p = np.zeros((self.n, self.n))
         # The fix's readings span a poll while the tag moves: add a few cm to its covariance.
@@ -130,7 +87,7 @@ class RangeEkf:
             p[-1, -1] = offset_var if offset_var is not None else self.cfg.offset_init_std_m**2
             if offset_cross is not None and offset_var is not None:
                 p[:d, -1] = p[-1, :d] = np.asarray(offset_cross, dtype=float)[:d]
-        self.p = p
+        self.p[:] = p
         self.t = float(t)
         self.initialized = True
         self.last_accept_t = float(t)
@@ -145,134 +102,44 @@ class RangeEkf:
         """Process one poll's usable readings (anchor rows idx, ranges d taken at t_meas).
 
         Returns (accepted, residuals d - predicted after the update) per reading; residuals
-        are linearized at the prior (exact to second order in the correction). The geometry is
-        plain Python: for <= 16 readings that beats a dozen numpy calls on tiny arrays.
-        """
+        are linearized at the prior (exact to second order in the correction)."""
         m = len(idx)
         if m == 0:
             return [], []
+        if m > lib.REKF_MAX_READINGS:
+            raise ValueError(f"{m} readings in one poll exceed the kernel's {lib.REKF_MAX_READINGS}")
         t_ref = max(t_meas)
         if t_ref > self.t:
             self._predict(t_ref - self.t)
-        dims, t0 = self.dims, self.t
-        xs = self.x.tolist()
-        off = xs[-1] if self.offset else 0.0
-        ca = self.orders == 3
-        zf = self.fixed_z
-        anchors = self._anchor_rows
-        rows = []
-        nu = []
-        sqrt = math.sqrt
-        for i, di, ti in zip(idx, d, t_meas):
-            dt = ti - t0  # <= 0: the reading is older than the state
-            ax, ay, az = anchors[i]
-            px = xs[0] + dt * xs[dims]
-            py = xs[1] + dt * xs[dims + 1]
-            if ca:
-                h2 = 0.5 * dt * dt
-                px += h2 * xs[2 * dims]
-                py += h2 * xs[2 * dims + 1]
-            if dims == 3:
-                pz = xs[2] + dt * xs[5]
-                if ca:
-                    pz += h2 * xs[8]
-            else:
-                pz = zf
-            dx, dy, dz = px - ax, py - ay, pz - az
-            rng = sqrt(dx * dx + dy * dy + dz * dz) or 1e-9
-            ux, uy = dx / rng, dy / rng
-            if dims == 3:
-                uz = dz / rng
-                row = [ux, uy, uz, dt * ux, dt * uy, dt * uz]
-                if ca:
-                    row += [h2 * ux, h2 * uy, h2 * uz]
-            else:
-                row = [ux, uy, dt * ux, dt * uy]
-                if ca:
-                    row += [h2 * ux, h2 * uy]
-            if self.offset:
-                row.append(1.0)
-            rows.append(row)
-            nu.append(di - rng - off)
-        h = np.array(rows)
-        nu_v = np.array(nu)
-        g2 = self.cfg.gate_sigma**2
-        sig2 = [sg * sg for sg in sigma]
-        hp = h @ self.p
-        s_mat = hp @ h.T
-        prior_var = [sv + s2 for sv, s2 in zip(s_mat.diagonal().tolist(), sig2)]
-        dx, p, accept = None, None, [True] * m
-        if all(v * v <= g2 * pv for v, pv in zip(nu, prior_var)):
-            # Fast path: all readings at once, kept only if every one still fits afterwards.
-            s_mat.flat[:: m + 1] = prior_var
-            try:
-                kt = np.linalg.solve(s_mat, hp)  # K^T = S^-1 H P
-                dx = nu_v @ kt
-                post = (nu_v - h @ dx).tolist()
-                if not all(r * r <= g2 * s2 for r, s2 in zip(post, sig2)):
-                    dx = None
-                else:
-                    p = self.p - hp.T @ kt
-            except np.linalg.LinAlgError:
-                dx = None
-        if dx is None:
-            dx, p, accept = self._sequential(h, nu, prior_var, sig2, g2)
-        if not any(accept):
-            return accept, nu
-        self.x = self.x + dx
-        self._updates += 1
-        if self._updates % 16 == 0:  # rounding makes P drift from symmetric; cheap to fix now and then
-            p = 0.5 * (p + p.T)
-        self.p = p
-        self.last_accept_t = self.t
-        n_rej = m - sum(accept)
-        # Most readings rejected, poll after poll: the track has locked onto something wrong.
-        self.rejecting = self.rejecting + 1 if m >= 3 and 2 * n_rej > m else 0
-        return accept, (nu_v - h @ dx).tolist()
-
-    def _sequential(self, h: np.ndarray, nu: list[float], prior_var: list[float], sig2: list[float],
-                    g2: float) -> tuple[np.ndarray, np.ndarray, list[bool]]:
-        """Readings one at a time, the most consistent first, each gated against the state the
-        ones before it produced: good readings pin position and offset down, so outliers stand
-        out even when several arrive in one poll (a loose offset prior would otherwise widen
-        every gate enough to let two NLOS readings through as "offset + z")."""
-        m = len(nu)
-        order = sorted(range(m), key=lambda k: nu[k] * nu[k] / prior_var[k])
-        accept = [False] * m
-        dx = np.zeros(self.n)
-        p = self.p.copy()
-        for k in order:
-            hk = h[k]
-            phk = p @ hk
-            sk = float(hk @ phk) + sig2[k]
-            innov = nu[k] - float(hk @ dx)
-            if innov * innov > g2 * sk:
-                continue
-            gain = phk / sk
-            dx += gain * innov
-            p -= np.outer(gain, phk)
-            accept[k] = True
-        return dx, p, accept
+        t0 = self.t
+        anchors = ffi.new("double[]", [c for i in idx for c in self._anchor_rows[i]])
+        accept = ffi.new("unsigned char[]", m)
+        resid = ffi.new("double[]", m)
+        n_acc = lib.rekf_update(self._model, self._x_c, self._p_c, anchors, d, [ti - t0 for ti in t_meas],
+                                [sg * sg for sg in sigma], m, self.cfg.gate_sigma**2, accept, resid)
+        if n_acc < 0:
+            raise ValueError("rekf_update refused its arguments")
+        if n_acc:
+            self.last_accept_t = self.t
+            # Most readings rejected, poll after poll: the track has locked onto something wrong.
+            self.rejecting = self.rejecting + 1 if m >= 3 and 2 * (m - n_acc) > m else 0
+        return [bool(a) for a in accept], list(resid)
 
     # -- output ------------------------------------------------------------------------
 
     def predict(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (3,), velocity (3,) and position covariance (3, 3) at time t (no update)."""
         d = self.dims
+        x, p = self.x.copy(), self.p.copy()
         dt = t - self.t
-        f = self._f(dt)
-        fp = f[: 2 * d]
-        xp = fp @ self.x
-        fpos = f[:d]
-        cov = fpos @ self.p @ fpos.T
         if dt > 0:
-            scale, pw = self._q_pp
-            cov.flat[:: d + 1] += scale * dt**pw
+            lib.rekf_predict(self._model, ffi.from_buffer("double[]", x), ffi.from_buffer("double[]", p), dt)
+        cov = p[:d, :d]
         if d == 3:
-            return xp[:3], xp[3:6], cov
+            return x[:3], x[3:6], cov
         cov3 = np.zeros((3, 3))
         cov3[:2, :2] = cov
-        return np.array([xp[0], xp[1], self.fixed_z]), np.array([xp[2], xp[3], 0.0]), cov3
+        return np.array([x[0], x[1], self.fixed_z]), np.array([x[2], x[3], 0.0]), cov3
 
     @property
     def offset_m(self) -> float | None:
