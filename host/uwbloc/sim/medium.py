@@ -258,7 +258,6 @@ class Medium:
         t_end = t_start + duration
         self.frames_on_air += 1
         loop = self.loop
-        loop.at(t_end, src._tx_done, rx_after)
 
         air = _OnAir(src, on_air, t_start, t_end)
         if self._on_air:
@@ -272,21 +271,28 @@ class Medium:
         else:
             self._on_air = [air]
 
-        if len(frame) < 7:
-            return
-        pan = frame[3] | frame[4] << 8
-        dst = frame[5] | frame[6] << 8
-        # The hardware frame filter: only frames for a node wake its microcontroller, so only
-        # they need a timestamp and an event.
-        targets = self.nodes if dst == ADDR_BROADCAST else self._by_address.get(dst, ())
-        if not targets:
-            return
-        p_src = src.position(t_start)
-        for node in targets:
-            if node is src or not node.powered or node.pan_id != pan:
-                continue
-            d = math.dist(node.position(t_start), p_src) + self.link_bias_m(src.address, node.address)
-            t_air = d / SPEED_OF_LIGHT_MPS
-            rx_digital = t_rmarker + src.tx_delay_s + t_air + node.rx_delay_s
-            rx = _Incoming(air, t_start + t_air, float(node.clock.ticks(rx_digital)))
-            loop.at(t_end + t_air, node._frame_end, rx)
+        receptions: list[tuple[RadioNode, _Incoming]] = []
+        if len(frame) >= 7:
+            pan = frame[3] | frame[4] << 8
+            dst = frame[5] | frame[6] << 8
+            # The hardware frame filter: only frames for a node wake its microcontroller, so
+            # only they need a timestamp and an event.
+            targets = self.nodes if dst == ADDR_BROADCAST else self._by_address.get(dst, ())
+            p_src = src.position(t_start) if targets else None
+            for node in targets:
+                if node is src or not node.powered or node.pan_id != pan:
+                    continue
+                d = math.dist(node.position(t_start), p_src) + self.link_bias_m(src.address, node.address)
+                t_air = d / SPEED_OF_LIGHT_MPS
+                rx_digital = t_rmarker + src.tx_delay_s + t_air + node.rx_delay_s
+                receptions.append((node, _Incoming(air, t_start + t_air, float(node.clock.ticks(rx_digital)))))
+        # One event ends the frame for the sender and then for its receivers: they hear its
+        # end one time of flight (tens of ns) later, far below the engines' microsecond clock;
+        # their timestamps keep the exact time of flight.
+        loop.at(t_end, self._frame_over, (src, rx_after, receptions))
+
+    def _frame_over(self, arg: tuple[RadioNode, bool, list[tuple[RadioNode, _Incoming]]]) -> None:
+        src, rx_after, receptions = arg
+        src._tx_done(rx_after)
+        for node, rx in receptions:
+            node._frame_end(rx)
