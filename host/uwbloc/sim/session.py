@@ -86,19 +86,22 @@ class SimSession:
         except Exception:  # the deck's statistics are a bonus; the run stands without them
             pages = []
         cf = self.arena.crazyflie
-        by_anchor: dict[int, list[float]] = {}
-        positions = dict(zip(self.scenario.anchors.ids, self.scenario.anchors.positions))
-        for r in cf.rangings:
-            if r.distance_mm > 0:
-                true = float(np.linalg.norm(cf.trajectory.position(r.t) - positions[r.anchor_id]))
-                by_anchor.setdefault(r.anchor_id, []).append(r.distance_mm / 1000 - true)
+        good = [r for r in cf.rangings if r.distance_mm > 0]
+        by_anchor: dict[int, np.ndarray] = {}
+        if good:
+            ids = np.array([r.anchor_id for r in good])
+            tag = np.array([cf.trajectory.position_tuple(r.t) for r in good])
+            positions = dict(zip(self.scenario.anchors.ids, self.scenario.anchors.positions))
+            where = np.array([positions[a] for a in ids])
+            err = np.array([r.distance_mm for r in good]) / 1000 - np.linalg.norm(tag - where, axis=1)
+            by_anchor = {a: err[ids == a] for a in set(ids.tolist())}
         host_corrections = self.pipeline.localizer.correction.counts \
             if hasattr(self.pipeline.localizer.correction, "counts") else None
         for page in pages:
             for e in page.entries:
                 if e.anchor_id == 0:
                     continue
-                err = np.asarray(by_anchor.get(e.anchor_id, []))
+                err = by_anchor.get(e.anchor_id, np.zeros(0))
                 inl = err[np.abs(err) < 0.3] if err.size else err
                 corrected = e.corrections
                 if host_corrections is not None:
