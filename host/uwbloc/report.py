@@ -96,9 +96,11 @@ def table(m: dict[str, Any], title: str) -> str:
         lines.append(f"  per-fix bound   crlb x {_cm(b['x'])}  y {_cm(b['y'])}  z {_cm(b['z'])}  3d {_cm(b['3d'])} cm"
                      f"   (rmse / bound {r['3d'] / b['3d']:.2f})")
     lat, proc = m.get("latency_ms", {}), m.get("processing_ms", {})
-    if lat:
+    if lat.get("p50") is not None:
         lines.append(f"  updates         {m['update_rate_hz']:.1f} /s   latency p50 {lat['p50']:.1f} ms  "
                      f"p99 {lat['p99']:.1f} ms   host processing p50 {proc['p50']:.3f} ms")
+    elif "poses" in m:
+        lines.append(f"  updates         none: {m['poses']} poses (too few readings for a fix?)")
     if "poll" in m:
         p = m["poll"]
         lines.append(f"  polls           {p['rate_hz']:.1f} /s  jitter {p['jitter_ms']:.2f} ms  "
@@ -107,7 +109,8 @@ def table(m: dict[str, Any], title: str) -> str:
         lines.append("  anchor  success  bad readings  corrected  bias cm  std cm")
         for aid, a in m["anchors"].items():
             sr = a.get("success_rate")
-            lines.append(f"  {aid:>6}  {'-' if sr is None else f'{sr * 100:6.1f}%'}  {a.get('bad_readings', 0):>12}"
+            rate = "-" if sr is None else f"{sr * 100:.1f}%"
+            lines.append(f"  {aid:>6}  {rate:>7}  {a.get('bad_readings', 0):>12}"
                          f"  {a.get('corrected', 0):>9}  {_cm(a.get('bias_m')):>7}  {_cm(a.get('std_m')):>6}")
     if "sim_speed_x" in m:
         lines.append(f"  simulation      {m['sim_speed_x']:.1f}x real time")

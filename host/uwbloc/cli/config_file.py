@@ -13,6 +13,11 @@ from uwbloc.scenario import parse_host
 def load_host_config(path: str | None) -> HostSettings:
     if path is None:
         return parse_host({})
+    return parse_host(read_host_section(path), f"{path}: host")
+
+
+def read_host_section(path: str) -> dict:
+    """The `host:` mapping of a settings file, as written (validated by load_host_config)."""
     p = Path(path)
     try:
         data = yaml.safe_load(p.read_text())
@@ -24,4 +29,4 @@ def load_host_config(path: str | None) -> HostSettings:
         data = {}
     if not isinstance(data, dict) or set(data) - {"host"}:
         raise ConfigError(f"{p}: a host settings file is a mapping with one key, `host:`")
-    return parse_host(data.get("host") or {}, f"{p}: host")
+    return dict(data.get("host") or {})

@@ -16,6 +16,8 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     from uwbloc.protocol import ProtocolError
     from uwbloc.recording import RecordingError
     from uwbloc.replay import InputError
+    from uwbloc.tune.evaluate import TuneError
 
     return (UserError, AnchorFileError, ConfigError, BatchError, LinkError, PollError, ProtocolError,
-            RecordingError, InputError, FileNotFoundError, PermissionError, IsADirectoryError)
+            RecordingError, InputError, TuneError, FileNotFoundError, PermissionError,
+            IsADirectoryError)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
 from uwbloc.anchors import load_anchors
@@ -24,6 +25,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--out", required=True, metavar="FILE", help="estimates.csv to write (t_ms,x_m,y_m,z_m)")
     p.add_argument("--config", metavar="FILE", help="host settings (a YAML file with a `host:` section)")
     p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
+    p.add_argument("--no-plots", action="store_true", help="no figures (default: into OUT_plots/ next to --out)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
 
@@ -38,6 +40,13 @@ def run(args: argparse.Namespace) -> int:
     progress.done()
     print(table(metrics, f"uwbloc replay: {args.ranges}, {len(log.t_s)} ranges, {metrics['poses']} estimates -> {args.out}"))
     write_json(metrics, args.json)
+    if not args.no_plots:  # the figures of the replay, next to its estimates (uwbloc plot)
+        from uwbloc.plots import replay_data
+
+        from .plot_cmd import replay_plots_dir, write_plots
+        name = f"{Path(args.ranges).resolve().parent.name}/{Path(args.ranges).name}"
+        data = replay_data(name, anchors, log, args.out, args.truth, metrics, settings.localizer.method)
+        write_plots(data, replay_plots_dir(args.out), listing=False, quiet=args.quiet)
     return 0
 
 

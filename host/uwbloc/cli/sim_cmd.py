@@ -13,7 +13,7 @@ from uwbloc.anchors import load_anchors
 from uwbloc.estimate.config import describe
 from uwbloc.scenario import Scenario, default_text, load_scenario
 
-from .config_file import load_host_config
+from .config_file import load_host_config, read_host_section
 from .errors import UserError
 from uwbloc.sim.session import SimSession
 
@@ -37,6 +37,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--serve-udp", type=int, metavar="PORT",
                    help="serve the simulated Crazyflie over CRTP/UDP on 127.0.0.1:PORT in real time (for "
                         "`uwbloc run --uri udp://127.0.0.1:PORT` or any cflib client) until --duration or Ctrl-C")
+    p.add_argument("--no-plots", action="store_true", help="with --out: no figures (`uwbloc plot` draws them later)")
     p.add_argument("--quiet", action="store_true", help="no progress or status lines")
     p.set_defaults(func=run)
 
@@ -95,7 +96,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     sc = apply_overrides(load_scenario(args.scenario), args.duration, args.seed)
     if args.config:
-        sc = dataclasses.replace(sc, host=load_host_config(args.config))
+        # The recording's meta.json keeps the settings the run used (uwbloc tune starts there).
+        sc = dataclasses.replace(sc, host=load_host_config(args.config),
+                                 mapping={**sc.mapping, "host": read_host_section(args.config)})
     if args.serve_udp is not None:
         return serve_udp(sc, args.serve_udp, args.duration, args.quiet)
     host_anchors = load_anchors(args.anchors) if args.anchors else None
@@ -103,4 +106,9 @@ def run(args: argparse.Namespace) -> int:
     metrics = session.run()
     print(session.summary(metrics))
     write_json(metrics, args.json)
+    if args.out and not args.no_plots:  # the figures of the recording, next to it (uwbloc plot)
+        from uwbloc.plots import load_recording
+
+        from .plot_cmd import write_plots
+        write_plots(load_recording(args.out), args.out, listing=False, quiet=args.quiet)
     return 0
