@@ -10,7 +10,7 @@
 # Field attributes: const (written by the encoder, checked by the decoder), min/max (checked
 # both ways), enum (value must be a member), flags (bits outside the set are invalid).
 
-version: 1
+version: 2
 
 constants:
   TICK_HZ: {value: 63897600000, doc: "DW1000 time base, 128 x 499.2 MHz (one tick = 15.650040 ps)"}
@@ -130,7 +130,9 @@ messages:
       - {name: rangings, type: u8, min: 1, doc: "rangings per anchor pair"}
       - {name: anchor_mask, type: u16, doc: "bit (id - 1) set for every anchor taking part"}
       - {name: done_mask, type: u16, doc: "anchors that already held the token"}
-      - {name: base_addr, type: u16, doc: "where distance reports go"}
+      - {name: skipped_mask, type: u16, doc: "anchors that did not take the token (no LOCALIZE_ACK after the retries)"}
+      - {name: base_addr, type: u16, doc: "where distance reports go, and where the token returns at the end"}
+      - {name: pair_timeout_ms, type: u16, min: 1, doc: "give up on a pair after this long without a good ranging (the host's setting)"}
   - {name: uwb_localize_ack, link: uwb, id: LOCALIZE_ACK, doc: "anchor -> sender of the token: token taken", fields: [{name: session, type: u8}]}
   - name: uwb_anchor_range
     link: uwb

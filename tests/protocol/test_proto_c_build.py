@@ -11,6 +11,7 @@ import pytest
 from .proto_helpers import ARM, INCLUDE, SPEC, SRC, STRICT
 
 from uwbloc_gen import emit_c, model  # noqa: E402  (path set up by proto_helpers)
+from uwbloc.protocol import PROTO_VERSION  # noqa: E402
 
 FRAMING_SOURCES = ["cobs.c", "crc16.c", "serial_frame.c"]
 FRAMING_HEADERS = ["uwbloc/cobs.h", "uwbloc/crc16.h", "uwbloc/serial_frame.h"]
@@ -81,7 +82,7 @@ def test_version_guard(tmp_path: Path) -> None:
     src.write_text('#include "uwbloc/proto/proto_common.h"\nint guard_ok(void);\nint guard_ok(void) { return PROTO_VERSION; }\n')
     ok = _compile(["gcc"], src, tmp_path / "ok.o")
     assert ok.returncode == 0, ok.stderr
-    same = _compile(["gcc"], src, tmp_path / "same.o", "-DUWBLOC_CORE_EXPECTS_PROTO=1")
+    same = _compile(["gcc"], src, tmp_path / "same.o", f"-DUWBLOC_CORE_EXPECTS_PROTO={PROTO_VERSION}")
     assert same.returncode == 0, same.stderr
     bad = _compile(["gcc"], src, tmp_path / "bad.o", "-DUWBLOC_CORE_EXPECTS_PROTO=999")
     assert bad.returncode != 0 and "UWBLOC_CORE_EXPECTS_PROTO" in bad.stderr and "#error" in bad.stderr

@@ -13,10 +13,12 @@ int anchor_engine_init(struct anchor_engine *a, const struct anchor_config *cfg,
 		return UWBLOC_ERR_RANGE;
 	*a = (struct anchor_engine){0};
 	a->cfg = *cfg;
+	a->cfg.localize.twr.pan_id = cfg->pan_id;
+	a->cfg.localize.twr.address = cfg->address;
 	a->radio = radio;
 	a->state = ANCHOR_LISTEN;
 	a->deadline = UWBLOC_NEVER;
-	return UWBLOC_OK;
+	return localize_engine_init(&a->localize, &a->cfg.localize, radio);
 }
 
 static uwbloc_time_us anchor_engine_listen(struct anchor_engine *a)
@@ -77,9 +79,19 @@ static uwbloc_time_us anchor_engine_on_frame(struct anchor_engine *a, uwbloc_tim
 	    hdr.pan_id != a->cfg.pan_id || hdr.dst != a->cfg.address) {
 		a->count.ignored++;
 		a->radio.ops->rx_start(a->radio.user);
-		return a->deadline;
+		/* whoever waits keeps its deadline: the token's timeouts must not get lost */
+		return localize_engine_active(&a->localize) ? a->localize.deadline : a->deadline;
 	}
 	int type = proto_uwb_peek_type(frame, (size_t)len);
+	bool token = type == PROTO_UWB_TYPE_LOCALIZE || type == PROTO_UWB_TYPE_LOCALIZE_ACK;
+	if (localize_engine_active(&a->localize) || (token && a->state == ANCHOR_LISTEN)) {
+		uwbloc_time_us deadline = localize_engine_on_frame(&a->localize, frame, (size_t)len, now);
+		if (localize_engine_active(&a->localize))
+			return deadline;
+		/* The token is passed on (a PING of the new holder proves it: answer that PING too). */
+		if (type != PROTO_UWB_TYPE_PING)
+			return anchor_engine_listen(a);
+	}
 	if (type == PROTO_UWB_TYPE_PING) {
 		struct proto_uwb_ping ping;
 		if (proto_uwb_ping_decode(&ping, frame, (size_t)len) == UWBLOC_OK)
@@ -99,6 +111,16 @@ uwbloc_time_us anchor_engine_on_event(struct anchor_engine *a, enum radio_event 
 {
 	if (a == NULL)
 		return UWBLOC_NEVER;
+	if (localize_engine_active(&a->localize)) {
+		/* Holding or passing the token: the localize engine's exchanges own the radio, and
+		 * the frames it does not own are sorted by anchor_engine_on_frame(). */
+		if (ev == RADIO_EVENT_PACKET_RECEIVED && !localize_engine_owns_rx(&a->localize))
+			return anchor_engine_on_frame(a, now);
+		uwbloc_time_us deadline = localize_engine_on_event(&a->localize, ev, now);
+		if (localize_engine_active(&a->localize))
+			return deadline;
+		return anchor_engine_listen(a);
+	}
 	if (a->state != ANCHOR_LISTEN && now >= a->deadline) {
 		a->count.timeouts++;
 		(void)anchor_engine_listen(a);

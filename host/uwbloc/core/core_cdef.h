@@ -65,9 +65,9 @@ int tag_engine_configure(struct tag_engine *tag, const uint8_t *anchor_ids, size
 
 /* anchor_engine.h */
 enum anchor_state { ANCHOR_LISTEN, ANCHOR_ANSWER_SENDING, ANCHOR_WAIT_FINAL, ANCHOR_REPORT_SENDING, ... };
-struct anchor_config { uint16_t pan_id; uint16_t address; uint32_t final_timeout_us; };
+struct anchor_config { uint16_t pan_id; uint16_t address; uint32_t final_timeout_us; struct localize_config localize; };
 struct anchor_counters { uint32_t pings; uint32_t reports; uint32_t timeouts; uint32_t ignored; };
-struct anchor_engine { struct anchor_config cfg; enum anchor_state state; uint16_t peer; uint8_t seq; uwbloc_time_us deadline; struct anchor_counters count; ...; };
+struct anchor_engine { struct anchor_config cfg; enum anchor_state state; uint16_t peer; uint8_t seq; uwbloc_time_us deadline; struct anchor_counters count; struct localize_engine localize; ...; };
 int anchor_engine_init(struct anchor_engine *a, const struct anchor_config *cfg, struct radio radio);
 uwbloc_time_us anchor_engine_on_event(struct anchor_engine *a, enum radio_event ev, uwbloc_time_us now);
 

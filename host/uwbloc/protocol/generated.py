@@ -1,5 +1,5 @@
 # Generated from protocol/uwbloc.yaml by protocol/generate.py — do not edit.
-"""uwbloc wire protocol version 1: constants, enums and one frozen dataclass per
+"""uwbloc wire protocol version 2: constants, enums and one frozen dataclass per
 message, with encode()/decode() over compiled construct Structs. Every bad input raises
 ProtocolError, whose .code matches the C decoders' return value for the same bytes."""
 from __future__ import annotations
@@ -22,8 +22,8 @@ from construct import (
     Struct,
 )
 
-PROTO_VERSION = 1
-SPEC_HASH = 0x5a217efd
+PROTO_VERSION = 2
+SPEC_HASH = 0x4a255a63
 
 TICK_HZ = 63897600000  # DW1000 time base, 128 x 499.2 MHz (one tick = 15.650040 ps)
 TIMESTAMP_BITS = 40  # DW1000 timestamps wrap every 2^40 ticks (17.2074 s)
@@ -577,25 +577,29 @@ _CS_UWB_LOCALIZE = Struct(
     'rangings' / Int8ul,
     'anchor_mask' / Int16ul,
     'done_mask' / Int16ul,
+    'skipped_mask' / Int16ul,
     'base_addr' / Int16ul,
+    'pair_timeout_ms' / Int16ul,
 ).compile()
 
 
 @dataclass(frozen=True, slots=True)
 class UwbLocalize:
-    """token: the receiving anchor ranges every other anchor in the mask, then passes the token on (18 bytes on link uwb)."""
+    """token: the receiving anchor ranges every other anchor in the mask, then passes the token on (22 bytes on link uwb)."""
 
     hdr: MacHeader = MacHeader()  # 802.15.4 MAC header with 16-bit addresses and PAN id compression
     session: int = 0
     rangings: int = 1  # rangings per anchor pair
     anchor_mask: int = 0  # bit (id - 1) set for every anchor taking part
     done_mask: int = 0  # anchors that already held the token
-    base_addr: int = 0  # where distance reports go
+    skipped_mask: int = 0  # anchors that did not take the token (no LOCALIZE_ACK after the retries)
+    base_addr: int = 0  # where distance reports go, and where the token returns at the end
+    pair_timeout_ms: int = 1  # give up on a pair after this long without a good ranging (the host's setting)
 
     ID: ClassVar[int] = 0x10  # UwbType.LOCALIZE
-    SIZE: ClassVar[int] = 18
-    FINGERPRINT: ClassVar[int] = 0x460d568c
-    CRC_EXTRA: ClassVar[int] = 0x91
+    SIZE: ClassVar[int] = 22
+    FINGERPRINT: ClassVar[int] = 0xf0acf726
+    CRC_EXTRA: ClassVar[int] = 0x8d
     LINK: ClassVar[str] = 'uwb'
     NAME: ClassVar[str] = 'uwb_localize'
     TYPE_OFFSET: ClassVar[int] = 9
@@ -615,7 +619,9 @@ class UwbLocalize:
             'rangings': _int(self.rangings, 1, 255, where + '.rangings'),
             'anchor_mask': _int(self.anchor_mask, 0, 65535, where + '.anchor_mask'),
             'done_mask': _int(self.done_mask, 0, 65535, where + '.done_mask'),
+            'skipped_mask': _int(self.skipped_mask, 0, 65535, where + '.skipped_mask'),
             'base_addr': _int(self.base_addr, 0, 65535, where + '.base_addr'),
+            'pair_timeout_ms': _int(self.pair_timeout_ms, 1, 65535, where + '.pair_timeout_ms'),
         }
 
     @classmethod
@@ -626,7 +632,9 @@ class UwbLocalize:
             _dec_min(c['rangings'], 1, 'UwbLocalize.rangings'),
             c['anchor_mask'],
             c['done_mask'],
+            c['skipped_mask'],
             c['base_addr'],
+            _dec_min(c['pair_timeout_ms'], 1, 'UwbLocalize.pair_timeout_ms'),
         )
 
 

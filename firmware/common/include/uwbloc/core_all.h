@@ -12,7 +12,9 @@
 #include "uwbloc/dist_table.h"
 #include "uwbloc/twr_initiator.h"
 #include "uwbloc/tag_engine.h"
+#include "uwbloc/localize_engine.h"
 #include "uwbloc/anchor_engine.h"
+#include "uwbloc/base_bridge.h"
 #include "uwbloc/app_server.h"
 
 #endif

@@ -1,5 +1,5 @@
 /* Generated from protocol/uwbloc.yaml by protocol/generate.py — do not edit. */
-/* uwbloc wire protocol version 1: constants, error codes, enums, flags,
+/* uwbloc wire protocol version 2: constants, error codes, enums, flags,
  * little-endian helpers and the structs shared by messages. */
 #ifndef UWBLOC_PROTO_COMMON_H
 #define UWBLOC_PROTO_COMMON_H
@@ -10,12 +10,12 @@
 #include <stdint.h>
 #include <string.h>
 
-#define PROTO_VERSION 1
-#define PROTO_SPEC_HASH 0x5a217efdu /* layout hash of the whole spec */
+#define PROTO_VERSION 2
+#define PROTO_SPEC_HASH 0x4a255a63u /* layout hash of the whole spec */
 
 /* A core written against another spec version must not build against these headers. */
 #if defined(UWBLOC_CORE_EXPECTS_PROTO) && UWBLOC_CORE_EXPECTS_PROTO != PROTO_VERSION
-#error "uwbloc/proto headers are protocol version 1 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
+#error "uwbloc/proto headers are protocol version 2 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
 #endif
 
 /* Constants */

@@ -241,36 +241,44 @@ static inline int proto_uwb_report_decode(struct proto_uwb_report *m, const uint
 	return UWBLOC_OK;
 }
 
-/* uwb_localize (18 bytes): token: the receiving anchor ranges every other anchor in the mask, then passes the token on
+/* uwb_localize (22 bytes): token: the receiving anchor ranges every other anchor in the mask, then passes the token on
  *    0   9  hdr: mac_header
  *    9   1  type: u8 = 16
  *   10   1  session: u8
  *   11   1  rangings: u8 in 1..255
  *   12   2  anchor_mask: u16
  *   14   2  done_mask: u16
- *   16   2  base_addr: u16
+ *   16   2  skipped_mask: u16
+ *   18   2  base_addr: u16
+ *   20   2  pair_timeout_ms: u16 in 1..65535
  */
 #define PROTO_UWB_LOCALIZE_ID 16 /* PROTO_UWB_TYPE_LOCALIZE */
-#define PROTO_UWB_LOCALIZE_SIZE 18
-#define PROTO_UWB_LOCALIZE_FINGERPRINT 0x460d568cu
-#define PROTO_UWB_LOCALIZE_CRC_EXTRA 0x91u
+#define PROTO_UWB_LOCALIZE_SIZE 22
+#define PROTO_UWB_LOCALIZE_FINGERPRINT 0xf0acf726u
+#define PROTO_UWB_LOCALIZE_CRC_EXTRA 0x8du
 #define PROTO_UWB_LOCALIZE_OFFSET_SESSION 10
 #define PROTO_UWB_LOCALIZE_OFFSET_RANGINGS 11
 #define PROTO_UWB_LOCALIZE_OFFSET_ANCHOR_MASK 12
 #define PROTO_UWB_LOCALIZE_OFFSET_DONE_MASK 14
-#define PROTO_UWB_LOCALIZE_OFFSET_BASE_ADDR 16
+#define PROTO_UWB_LOCALIZE_OFFSET_SKIPPED_MASK 16
+#define PROTO_UWB_LOCALIZE_OFFSET_BASE_ADDR 18
+#define PROTO_UWB_LOCALIZE_OFFSET_PAIR_TIMEOUT_MS 20
 struct proto_uwb_localize {
 	struct proto_mac_header hdr; /* 802.15.4 MAC header with 16-bit addresses and PAN id compression */
 	uint8_t session;
 	uint8_t rangings; /* rangings per anchor pair */
 	uint16_t anchor_mask; /* bit (id - 1) set for every anchor taking part */
 	uint16_t done_mask; /* anchors that already held the token */
-	uint16_t base_addr; /* where distance reports go */
+	uint16_t skipped_mask; /* anchors that did not take the token (no LOCALIZE_ACK after the retries) */
+	uint16_t base_addr; /* where distance reports go, and where the token returns at the end */
+	uint16_t pair_timeout_ms; /* give up on a pair after this long without a good ranging (the host's setting) */
 };
 
 static inline int proto_uwb_localize_check(const struct proto_uwb_localize *m)
 {
 	if (m->rangings < 1)
+		return UWBLOC_ERR_RANGE;
+	if (m->pair_timeout_ms < 1)
 		return UWBLOC_ERR_RANGE;
 	return UWBLOC_OK;
 }
@@ -291,7 +299,9 @@ static inline int proto_uwb_localize_encode(const struct proto_uwb_localize *m, 
 	proto_put_u8(p + 11, m->rangings);
 	proto_put_u16(p + 12, m->anchor_mask);
 	proto_put_u16(p + 14, m->done_mask);
-	proto_put_u16(p + 16, m->base_addr);
+	proto_put_u16(p + 16, m->skipped_mask);
+	proto_put_u16(p + 18, m->base_addr);
+	proto_put_u16(p + 20, m->pair_timeout_ms);
 	return PROTO_UWB_LOCALIZE_SIZE;
 }
 
@@ -317,7 +327,9 @@ static inline int proto_uwb_localize_decode(struct proto_uwb_localize *m, const 
 	t.rangings = proto_get_u8(p + 11);
 	t.anchor_mask = proto_get_u16(p + 12);
 	t.done_mask = proto_get_u16(p + 14);
-	t.base_addr = proto_get_u16(p + 16);
+	t.skipped_mask = proto_get_u16(p + 16);
+	t.base_addr = proto_get_u16(p + 18);
+	t.pair_timeout_ms = proto_get_u16(p + 20);
 	if (proto_uwb_localize_check(&t) != UWBLOC_OK)
 		return UWBLOC_ERR_RANGE;
 	*m = t;
