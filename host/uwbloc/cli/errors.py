@@ -9,6 +9,7 @@ class UserError(Exception):
 def user_error_types() -> tuple[type[BaseException], ...]:
     """Every exception type that means "bad input", not "bug": printed in one line."""
     from uwbloc.anchors import AnchorFileError
+    from uwbloc.calibrate.errors import CalibrationError
     from uwbloc.configfile import ConfigError
     from uwbloc.estimate.types import BatchError
     from uwbloc.link.transport import LinkError
@@ -19,5 +20,5 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     from uwbloc.tune.evaluate import TuneError
 
     return (UserError, AnchorFileError, ConfigError, BatchError, LinkError, PollError, ProtocolError,
-            RecordingError, InputError, TuneError, FileNotFoundError, PermissionError,
+            RecordingError, InputError, CalibrationError, TuneError, FileNotFoundError, PermissionError,
             IsADirectoryError)

@@ -19,6 +19,8 @@ COMMAND_MODULES = (
     "replay_cmd",
     "run_cmd",
     "bench_cmd",
+    "calibrate_cmd",
+    "anchors_cmd",
     "plot_cmd",
     "tune_cmd",
 )

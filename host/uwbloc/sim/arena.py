@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from uwbloc.anchors import AnchorSet
-from uwbloc.core.engines import AnchorEngine, AnchorSettings, RadioEvent, TagEngine, TagSettings
+from uwbloc.core.engines import AnchorEngine, AnchorSettings, LocalizeSettings, RadioEvent, TagEngine, TagSettings
 from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID, AppType, PollKind
 
 from .attitude import AttitudeModel, OnboardAttitude, true_attitude
@@ -106,7 +106,12 @@ class SimCrazyflie:
 
 
 class Arena:
-    def __init__(self, cfg: ArenaConfig) -> None:
+    crazyflie: SimCrazyflie  # absent in an arena built with crazyflie=False
+
+    def __init__(self, cfg: ArenaConfig, crazyflie: bool = True) -> None:
+        """crazyflie=False: the anchors alone, for self-localization (`uwbloc calibrate --sim`).
+        The anchors draw their clocks and antenna delays first, so they are the same devices
+        with or without the Crazyflie for a given seed."""
         self.cfg = cfg
         self.rng = random.Random(cfg.seed)
         self.loop = EventLoop()
@@ -117,16 +122,21 @@ class Arena:
             p = (float(pos[0]), float(pos[1]), float(pos[2]))
             node = RadioNode(self.medium, f"anchor {aid}", aid, PAN_ID, self._clock(), lambda t, p=p: p,
                              *self._delays())
-            engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, address=aid))
+            # In self-localization an anchor ranges the others as the deck does: the nominal
+            # antenna delays subtracted in software.
+            engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, address=aid, localize=LocalizeSettings(
+                antenna_delay_ticks=2 * cfg.radio.antenna_delay_ticks)))
             node.engine = engine
             self.medium.add(node)
             self.anchors[aid] = node
             self.anchor_engines[aid] = engine
-        self.crazyflie = SimCrazyflie(self, cfg, self._clock(), self._delays())
-        self.medium.add(self.crazyflie.node)
+        if crazyflie:
+            self.crazyflie = SimCrazyflie(self, cfg, self._clock(), self._delays())
+            self.medium.add(self.crazyflie.node)
         for node in self.anchors.values():
             node.deliver(RadioEvent.INIT)
-        self.crazyflie.node.deliver(RadioEvent.INIT)
+        if crazyflie:
+            self.crazyflie.node.deliver(RadioEvent.INIT)
         for f in cfg.anchor_failures:
             if f.anchor_id in self.anchors:
                 self.loop.at(f.from_s, self._power, (f.anchor_id, False))

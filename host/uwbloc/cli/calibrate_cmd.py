@@ -1,0 +1,239 @@
+"""`uwbloc calibrate`: anchor self-localization through the base station (seed 4.2, 4.3)."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import random
+import sys
+from typing import Any
+
+import numpy as np
+
+from uwbloc.anchors import AnchorSet, save_anchors
+from uwbloc.calibrate.delays import DELAY_MODES, write_host_config
+from uwbloc.calibrate.errors import CalibrationError
+from uwbloc.calibrate.frame import to_frame
+from uwbloc.calibrate.link import BaseStationLink, LocalizeRequest, LocalizeRun
+from uwbloc.calibrate.pairs import PairFilter
+from uwbloc.calibrate.report import summary, to_json
+from uwbloc.calibrate.solve import Calibration, CalibrationOptions, calibrate
+
+from .errors import UserError
+from .progress import Progress
+from .sim_cmd import write_json
+
+DEFAULT_IDS = (1, 2, 3, 4, 5, 6)  # the seed's system: six anchors
+
+
+def add_parser(sub: Any) -> None:
+    p = sub.add_parser(
+        "calibrate", help="self-localize the anchors (base station or --sim), write the anchors file",
+        usage="uwbloc calibrate (--port DEV | --sim [--scenario FILE]) [options]",  # short: errors stay 2 lines
+        description="Start the anchors' self-localization through the base station (seed 4.3.2): each anchor in "
+                    "turn ranges every other one; the host averages and filters the distances, builds the "
+                    "reference frame (anchor 1 at the origin, anchor 3 on +x, anchor 2 in the xy-plane with y > 0), "
+                    "places the others, refines the whole problem, estimates antenna-delay offsets when the pairs "
+                    "allow, and prints a table of positions and residuals. --sim runs the same serial protocol "
+                    "against the simulated room through a pseudo-terminal.")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--port", metavar="DEV", help="the base station's serial port, e.g. /dev/ttyACM0")
+    src.add_argument("--sim", action="store_true", help="calibrate the simulated room of --scenario")
+    p.add_argument("--scenario", metavar="FILE", help="with --sim: scenario YAML (true anchors, radio); default: embedded")
+    p.add_argument("--seed", type=int, metavar="N", help="with --sim: random seed (overrides the scenario)")
+    p.add_argument("--serial-faults", type=float, metavar="P", default=0.0,
+                   help="with --sim: corrupt each base-station frame with probability P per fault "
+                        "(inserted garbage, a flipped bit, a cut frame)")
+    p.add_argument("--ids", metavar="IDS", help="anchors taking part, e.g. 1-6 or 1,2,3,5 "
+                                                "(default 1-6; with --sim the scenario's)")
+    p.add_argument("--rangings", type=int, default=20, metavar="N", help="rangings per anchor and direction (1-255)")
+    p.add_argument("--pair-timeout-ms", type=int, default=50, metavar="MS",
+                   help="give up on a pair after this long without a good ranging (1-65535)")
+    p.add_argument("--baud", type=int, default=115200, help="serial baud rate")
+    p.add_argument("--reference", metavar="I,J,K", help="reference anchors (default: 1,2,3, or the first that answer)")
+    p.add_argument("--reject", type=float, default=4.0, metavar="K",
+                   help="drop readings more than K robust standard deviations from their pair's median")
+    p.add_argument("--delays", choices=DELAY_MODES, default="auto",
+                   help="antenna-delay offsets: auto (when estimable and significant), per-anchor, common, off")
+    zsign = p.add_mutually_exclusive_group()
+    zsign.add_argument("--mirror", action="store_true", help="mirror the result through the xy-plane (z -> -z)")
+    zsign.add_argument("--above", metavar="IDS", help="anchors above the reference plane: mirror so that they are")
+    p.add_argument("--offset", nargs=3, type=float, metavar=("DX", "DY", "DZ"), default=(0.0, 0.0, 0.0),
+                   help="add to every position (e.g. 0 0 0.2 when the reference anchors stand 20 cm high)")
+    p.add_argument("--out", metavar="FILE", help="write the anchors file (cfclient's YAML format)")
+    p.add_argument("--host-config", metavar="FILE",
+                   help="write a host settings file with the antenna-delay offsets (for --config of sim, replay, run)")
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON ('-' for stdout)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=run)
+
+
+def parse_ids(text: str, what: str) -> tuple[int, ...]:
+    """'1-6', '1,2,3,5', '1-3,7' -> sorted ids in 1..16."""
+    out: set[int] = set()
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                out.update(range(lo, hi + 1))
+            elif part:
+                out.add(int(part))
+    except ValueError:
+        raise UserError(f"{what}: {text!r} is not a list of anchor ids (e.g. 1-6 or 1,2,3,5)") from None
+    bad = [i for i in out if not 1 <= i <= 16]
+    if bad or not out:
+        raise UserError(f"{what}: anchor ids are 1-16, got {text!r}")
+    return tuple(sorted(out))
+
+
+def _options(args: argparse.Namespace) -> CalibrationOptions:
+    refs = None
+    if args.reference:
+        parts = [x for x in args.reference.split(",") if x.strip()]
+        try:
+            refs = tuple(int(x) for x in parts)
+        except ValueError:
+            refs = ()
+        if len(refs) != 3 or len(set(refs)) != 3 or not all(1 <= r <= 16 for r in refs):
+            raise UserError(f"--reference: three different anchor ids, e.g. 1,2,3 (got {args.reference!r})")
+    if not args.reject > 1:
+        raise UserError(f"--reject must be > 1, not {args.reject}")
+    if not all(np.isfinite(args.offset)):
+        raise UserError(f"--offset: DX DY DZ must be finite numbers, got {' '.join(str(v) for v in args.offset)}")
+    above = parse_ids(args.above, "--above") if args.above else ()
+    return CalibrationOptions(references=refs, pair_filter=PairFilter(reject_k=args.reject),  # type: ignore[arg-type]
+                              delays=args.delays, mirror=args.mirror, above=above,
+                              offset=tuple(args.offset))  # type: ignore[arg-type]
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    if not 1 <= args.rangings <= 255:
+        raise UserError(f"--rangings must be in 1-255, not {args.rangings}")
+    if not 1 <= args.pair_timeout_ms <= 65535:
+        raise UserError(f"--pair-timeout-ms must be in 1-65535, not {args.pair_timeout_ms}")
+    if not args.sim and (args.scenario or args.seed is not None or args.serial_faults):
+        raise UserError("--scenario, --seed and --serial-faults go with --sim")
+    if not 0 <= args.serial_faults < 1:
+        raise UserError(f"--serial-faults must be in [0, 1), not {args.serial_faults}")
+    if args.baud <= 0:
+        raise UserError(f"--baud must be > 0, not {args.baud}")
+
+
+class _Progress:
+    """Progress of the ranging phase on stderr: a line per finished turn, and a running count."""
+
+    def __init__(self, request: LocalizeRequest, enabled: bool) -> None:
+        self.enabled = enabled
+        self.bar = Progress("ranging", request.rangings * len(request.anchor_ids) * (len(request.anchor_ids) - 1),
+                            unit="readings", enabled=enabled)
+        self.turns_seen = 0
+
+    def __call__(self, run: LocalizeRun) -> None:
+        if not self.enabled:
+            return
+        for anchor, done in list(run.turns.items())[self.turns_seen:]:
+            ranged = ", ".join(str(a) for a in range(1, 17) if done.answered_mask >> (a - 1) & 1) or "none"
+            silent = ", ".join(str(a) for a in range(1, 17) if done.missing_mask >> (a - 1) & 1)
+            self.bar.done()
+            print(f"anchor {anchor}: ranged {ranged}" + (f"; no answer from {silent}" if silent else ""),
+                  file=sys.stderr)
+        self.turns_seen = len(run.turns)
+        current = run.readings[-1].initiator if run.readings else None
+        self.bar.update(len(run.readings), f"anchor {current} ranging" if current else "")
+
+    def close(self) -> None:
+        self.bar.done()
+
+
+def _localize(link: BaseStationLink, req: LocalizeRequest, quiet: bool) -> LocalizeRun:
+    link.check_ready()
+    progress = _Progress(req, not quiet)
+    try:
+        return link.localize(req, progress)
+    finally:
+        progress.close()
+
+
+def _truth(cal: Calibration, true: AnchorSet, true_offsets: dict[int, float]) -> dict[str, Any]:
+    """The calibration against the simulated room, in the reference frame the true positions of
+    the reference anchors define (the only frame distances can give)."""
+    r1, r2, r3 = (true.position(r) for r in cal.references)
+    frame = to_frame(true.positions, r1, r2, r3)
+    errors = {a: float(np.linalg.norm(res.frame_position - frame[true.index(a)]))
+              for a, res in cal.results.items() if a in true}
+    rms = float(np.sqrt(np.mean(np.square(list(errors.values()))))) if errors else float("nan")
+    out: dict[str, Any] = {"rms_m": rms, "error_m": {str(a): round(e, 5) for a, e in sorted(errors.items())}}
+    # The mirror image fits when the reference triangle turns clockwise seen from above.
+    flipped = [float(np.linalg.norm(res.frame_position * (1, 1, -1) - frame[true.index(a)]))
+               for a, res in cal.results.items() if a in true]
+    out["mirror_rms_m"] = float(np.sqrt(np.mean(np.square(flipped)))) if flipped else float("nan")
+    out["offsets_true_m"] = {str(a): round(v, 5) for a, v in sorted(true_offsets.items())}
+    if cal.delays.estimate is not None:
+        est = {a: r.offset_m for a, r in cal.results.items() if a in true_offsets}
+        diff = [est[a] - true_offsets[a] for a in est]
+        out["offsets_error_rms_m"] = float(np.sqrt(np.mean(np.square(diff)))) if diff else None
+    return out
+
+
+def _truth_lines(t: dict[str, Any]) -> str:
+    worst = max(t["error_m"].items(), key=lambda kv: kv[1]) if t["error_m"] else ("-", 0.0)
+    line = (f"against the simulated room (reference frame): RMS {t['rms_m'] * 100:.1f} cm, "
+            f"worst anchor {worst[0]} {worst[1] * 100:.1f} cm")
+    if t["mirror_rms_m"] < t["rms_m"] / 2:
+        line += (f" (its mirror image: {t['mirror_rms_m'] * 100:.1f} cm; the reference anchors turn clockwise "
+                 "seen from above: --mirror)")
+    if t.get("offsets_error_rms_m") is not None:
+        line += f"; antenna-delay offsets off by {t['offsets_error_rms_m'] * 100:.1f} cm RMS"
+    return line
+
+
+def run(args: argparse.Namespace) -> int:
+    _check_args(args)
+    options = _options(args)
+    if args.sim:
+        from uwbloc.scenario import load_scenario
+        from uwbloc.sim.serial_link import SerialFaults, SimSerialPort
+
+        sc = load_scenario(args.scenario)
+        arena_cfg = sc.arena if args.seed is None else dataclasses.replace(sc.arena, seed=args.seed)
+        ids = parse_ids(args.ids, "--ids") if args.ids else sc.anchors.ids
+        p = args.serial_faults
+        faults = SerialFaults(p, p, p, seed=arena_cfg.seed)
+        req = LocalizeRequest(random.Random(arena_cfg.seed).randrange(1, 256), ids, args.rangings, args.pair_timeout_ms)
+        with SimSerialPort(arena_cfg, faults) as sim:
+            with BaseStationLink.open(sim.path, args.baud) as link:
+                result = _localize(link, req, args.quiet)
+            sim_time = sim.sim_time_s
+            if sim.error is not None:
+                raise sim.error
+            true_offsets = sim.true_offsets_m()
+        true_anchors: AnchorSet | None = sc.anchors
+    else:
+        ids = parse_ids(args.ids, "--ids") if args.ids else DEFAULT_IDS
+        req = LocalizeRequest(random.SystemRandom().randrange(1, 256), ids, args.rangings, args.pair_timeout_ms)
+        with BaseStationLink.open(args.port, args.baud) as link:
+            result = _localize(link, req, args.quiet)
+        sim_time, true_anchors, true_offsets = None, None, {}
+
+    cal = calibrate(result.readings, ids, options)
+    print(summary(cal, result, sim_time))
+    extra: dict[str, Any] = {}
+    if sim_time is not None:
+        extra["sim_time_s"] = round(sim_time, 4)
+    if true_anchors is not None:
+        extra["truth"] = _truth(cal, true_anchors, true_offsets)
+        print(_truth_lines(extra["truth"]))
+    if args.out:
+        try:
+            # a tenth of a millimetre is far below what ranging resolves, and keeps the file readable
+            save_anchors(args.out, AnchorSet(cal.anchors.ids, np.round(cal.anchors.positions, 4)))
+        except OSError as e:
+            raise UserError(f"cannot write {args.out}: {e.strerror or e}") from None
+        print(f"anchors file written: {args.out}")
+    if args.host_config:
+        write_host_config(args.host_config, cal.offsets_applied, cal.delays.note)
+        print(f"host settings written: {args.host_config}")
+    write_json(to_json(cal, result, extra), args.json)
+    if len(cal.anchors) < 4:
+        raise CalibrationError(f"only {len(cal.anchors)} anchors located: a flight needs 4 (see the table above)")
+    return 0
