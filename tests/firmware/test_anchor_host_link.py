@@ -1,7 +1,7 @@
-"""The anchor firmware's serial link and base-station bridge, run on the host: host_link.c and
-base_station.c from firmware/anchor/src over a fake USART (anchor_host/fake_usart.c), the real
-DW1000 driver over the register model, and the host's own framing (uwbloc.protocol) on the
-other end of the wire."""
+"""The anchor firmware's serial link and base-station role, run on the host: host_link.c and
+base_station.c from firmware/anchor/src (the core's base bridge on the board's radio and link)
+over a fake USART (anchor_host/fake_usart.c), the real DW1000 driver over the register model,
+and the host's own framing (uwbloc.protocol) on the other end of the wire."""
 from __future__ import annotations
 
 import importlib.util
@@ -23,7 +23,10 @@ struct serial_frame_stats { uint32_t frames; uint32_t garbage; uint32_t crc; uin
     uint32_t oversized; uint32_t unknown_type; };
 struct serial_frame_rx { struct serial_frame_stats stats; ...; };
 struct host_link { struct serial_frame_rx rx; uint32_t tx_frames; uint32_t tx_dropped; };
-struct base_station { uint8_t state; uint32_t forwarded; uint32_t ignored; ...; };
+struct base_bridge_counters { uint32_t uwb_rx; uint32_t forwarded; uint32_t ignored; uint32_t sink_errors;
+    uint32_t sessions; uint32_t gave_up; };
+struct base_bridge { uint8_t state; uint8_t session; struct base_bridge_counters count; ...; };
+struct base_station { struct base_bridge bridge; ...; };
 struct proto_serial_start_localize { uint8_t session; uint8_t rangings; uint16_t anchor_mask;
     uint16_t pair_timeout_ms; };
 void host_link_init(struct host_link *link);
@@ -31,9 +34,9 @@ int host_link_poll(struct host_link *link, uint8_t *msg, size_t cap);
 int host_link_send(struct host_link *link, const uint8_t *msg, size_t len);
 int host_link_send_error(struct host_link *link, int code, uint8_t request_type);
 uint32_t host_link_errors(const struct host_link *link);
-int base_station_init(struct base_station *b, struct dw1000_dev *dw, struct host_link *link);
-void base_station_on_radio(struct base_station *b, enum radio_event ev);
-int base_station_localize_start(struct base_station *b, const struct proto_serial_start_localize *req);
+int base_station_init(struct base_station *b, struct dw1000_dev *dw, struct host_link *link, uint64_t now);
+int base_bridge_start(struct base_bridge *b, const struct proto_serial_start_localize *req, uint64_t now);
+uint64_t base_bridge_on_event(struct base_bridge *b, enum radio_event ev, uint64_t now);
 void fake_usart_feed(const uint8_t *data, size_t len);
 size_t fake_usart_take(uint8_t *out, size_t cap);
 void fake_usart_limit_tx(size_t cap);
@@ -48,7 +51,8 @@ def anchor_host(tmp_path_factory):  # type: ignore[no-untyped-def]
     ffi.cdef(PRELUDE + (CORE_CDEF / "dw1000_cdef.h").read_text() + CDEF)
     sources = [ANCHOR_SRC / "host_link.c", ANCHOR_SRC / "base_station.c",
                Path(__file__).parent / "anchor_host" / "fake_usart.c"]
-    sources += [COMMON / "src" / f"{n}.c" for n in ("dw1000", "serial_frame", "cobs", "crc16")]
+    sources += [COMMON / "src" / f"{n}.c" for n in ("dw1000", "serial_frame", "cobs", "crc16", "base_bridge",
+                                                    "localize_engine", "twr_initiator", "twr")]
     ffi.set_source("_anchor_host_link",
                    '#include "host_link.h"\n#include "base_station.h"\n'
                    "void fake_usart_feed(const uint8_t *, size_t);\n"
@@ -102,35 +106,42 @@ def test_full_uart_ring_drops_the_frame_whole(anchor_host) -> None:  # type: ign
         lib.fake_usart_limit_tx(4096)
 
 
-def test_base_station_bridges_uwb_reports_to_serial(anchor_host) -> None:  # type: ignore[no-untyped-def]
+def test_base_station_starts_a_sequence_and_forwards_its_reports(anchor_host) -> None:  # type: ignore[no-untyped-def]
     from uwbloc.protocol.framing import FrameReader
-    from uwbloc.protocol.generated import MacHeader, SerialAnchorRange, UwbAnchorRange
+    from uwbloc.protocol.generated import MacHeader, SerialAnchorRange, UwbAnchorRange, UwbLocalize, decode_uwb
 
     ffi, lib = anchor_host
-    model = Dw1000Model("base", Air())
-    bus = Bus(ffi, lib, model)
-    assert bus.init(bus.config(short_addr=0x00FE)) == 0
+    air = Air()
+    base_bus, anchor1 = Bus(ffi, lib, Dw1000Model("base", air)), Bus(ffi, lib, Dw1000Model("anchor 1", air))
+    assert base_bus.init(base_bus.config(short_addr=0x00FE)) == 0 and anchor1.init(anchor1.config(short_addr=1)) == 0
     link = ffi.new("struct host_link *")
     lib.host_link_init(link)
     base = ffi.new("struct base_station *")
-    assert lib.base_station_init(base, bus.dev, link) == 0
-    assert model.rx_enabled
-
-    hdr = MacHeader(seq=7, pan_id=0xDECA, dst=0x00FE, src=3)
-    report = UwbAnchorRange(hdr=hdr, session=9, initiator=3, responder=5, index=2, distance_mm=4321)
-    for frame in (report.encode(), UwbAnchorRange(hdr=MacHeader(pan_id=0xDECA, dst=0x0042, src=3),
-                                                  initiator=3, responder=5).encode()):
-        model.inject(frame, after_us=10)
-        model.air.advance_us(1000)
-        for ev in bus.irq():
-            lib.base_station_on_radio(base, ev)
-        assert model.rx_enabled  # listening again after every frame
-    assert (base.forwarded, base.ignored) == (1, 1)  # the second was for another address
-    out = FrameReader().feed(_wire(ffi, lib))
-    assert out == [SerialAnchorRange(session=9, initiator=3, responder=5, index=2, distance_mm=4321)]
+    assert lib.base_station_init(base, base_bus.dev, link, 0) == 0
 
     req = ffi.new("struct proto_serial_start_localize *")
-    req.session, req.rangings, req.anchor_mask = 1, 3, 0x000F
-    # the self-localization engine is a later issue: its hook refuses, explicitly
-    assert lib.base_station_localize_start(base, req) == lib.UWBLOC_ERR_STATE
-    assert model.errors == []
+    req.session, req.rangings, req.anchor_mask, req.pair_timeout_ms = 9, 3, 0x003F, 50
+    assert lib.dw1000_rx_enable(anchor1.dev, 0) == 0
+    assert lib.base_bridge_start(ffi.addressof(base, "bridge"), req, 1000) == 0
+    assert base.bridge.state == 1  # LOCALIZING
+    air.advance_us(1000)
+    for ev in base_bus.irq():
+        lib.base_bridge_on_event(ffi.addressof(base, "bridge"), ev, 2000)
+    assert anchor1.irq() == [lib.RADIO_EVENT_PACKET_RECEIVED]
+    token = decode_uwb(anchor1.rx_frame())  # the token went to anchor 1 (seed 4.3.2)
+    assert isinstance(token, UwbLocalize) and (token.session, token.rangings, token.anchor_mask) == (9, 3, 0x3F)
+    assert token.hdr.dst == 1 and token.base_addr == 0x00FE
+
+    for frame in (UwbAnchorRange(hdr=MacHeader(seq=7, pan_id=0xDECA, dst=0x00FE, src=3), session=9, initiator=3,
+                                 responder=5, index=2, distance_mm=4321).encode(),
+                  UwbAnchorRange(hdr=MacHeader(seq=8, pan_id=0xDECA, dst=0x00FE, src=3), session=4, initiator=3,
+                                 responder=5).encode()):  # another session's
+        base_bus.model.inject(frame, after_us=10)
+        air.advance_us(1000)
+        for ev in base_bus.irq():
+            lib.base_bridge_on_event(ffi.addressof(base, "bridge"), ev, 3000)
+    out = FrameReader().feed(_wire(ffi, lib))
+    assert SerialAnchorRange(session=9, initiator=3, responder=5, index=2, distance_mm=4321) in out
+    assert not any(isinstance(m, SerialAnchorRange) and m.session == 4 for m in out)
+    assert lib.base_bridge_start(ffi.addressof(base, "bridge"), req, 4000) == lib.UWBLOC_ERR_STATE  # one at a time
+    assert base_bus.model.errors == [] and anchor1.model.errors == []

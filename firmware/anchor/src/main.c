@@ -1,7 +1,7 @@
 /* uwbloc anchor firmware for a NUCLEO-F401RE with a DWM1000 (pins in board.h).
  *
  * ROLE=anchor (default): the core's anchor engine answers the tags' DS-TWR exchanges.
- * ROLE=base: the base station (base_station.h) bridges UWB reports to the host over serial.
+ * ROLE=base: the base station (base_station.h) runs self-localization sequences for the host.
  * Both answer the host's STATUS_REQUEST on the serial link.
  *
  * One event loop, no RTOS: DW1000 interrupts are noted by the EXTI handler and serviced here
@@ -39,7 +39,7 @@ static struct {
 #else
 	struct anchor_engine anchor;
 #endif
-	uwbloc_time_us deadline;  /* the anchor engine's, UWBLOC_NEVER if none */
+	uwbloc_time_us deadline;  /* the engine's (anchor or bridge), UWBLOC_NEVER if none */
 	uwbloc_time_us retry_at;  /* next radio initialisation attempt while it fails */
 	uint16_t address;
 	bool radio_ok;
@@ -48,8 +48,7 @@ static struct {
 static void radio_dispatch(enum radio_event ev, uwbloc_time_us now)
 {
 #if UWBLOC_ROLE_BASE
-	(void)now;
-	base_station_on_radio(&app.base, ev);
+	app.deadline = base_bridge_on_event(&app.base.bridge, ev, now);
 #else
 	app.deadline = anchor_engine_on_event(&app.anchor, ev, now);
 #endif
@@ -67,7 +66,9 @@ static void radio_start(uwbloc_time_us now)
 		return;
 	}
 #if UWBLOC_ROLE_BASE
-	app.radio_ok = base_station_init(&app.base, &app.dw, &app.link) == UWBLOC_OK;
+	app.radio_ok = base_station_init(&app.base, &app.dw, &app.link, now) == UWBLOC_OK;
+	if (app.radio_ok)
+		app.deadline = base_bridge_deadline(&app.base.bridge);
 #else
 	const struct anchor_config acfg = {
 		.pan_id = PROTO_PAN_ID,
@@ -107,7 +108,7 @@ static void host_send_status(uwbloc_time_us now)
 	};
 #if UWBLOC_ROLE_BASE
 	if (app.radio_ok)
-		st.state = app.base.state;
+		st.state = app.base.bridge.state;
 #endif
 	uint8_t msg[PROTO_SERIAL_STATUS_SIZE];
 	int n = proto_serial_status_encode(&st, msg, sizeof msg);
@@ -130,10 +131,11 @@ static void host_service(uwbloc_time_us now)
 			struct proto_serial_start_localize req;
 			int rc = proto_serial_start_localize_decode(&req, msg, (size_t)n);
 			if (rc == UWBLOC_OK)
-				rc = app.radio_ok ? base_station_localize_start(&app.base, &req)
-						  : UWBLOC_ERR_STATE;
+				rc = app.radio_ok ? base_bridge_start(&app.base.bridge, &req, now) : UWBLOC_ERR_STATE;
 			if (rc < 0)
 				(void)host_link_send_error(&app.link, rc, type);
+			else
+				app.deadline = base_bridge_deadline(&app.base.bridge);
 			continue;
 		}
 #endif
