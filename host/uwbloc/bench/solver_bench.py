@@ -22,15 +22,14 @@ from ..estimate.solver import GaussNewtonSolver
 from ..estimate.status import AnchorMonitor
 from ..estimate.types import FRESH, REPLACED, VALID, RangeBatch
 
-BENCH_ANCHORS = {
-    1: (0.0, 0.0, 0.2),
-    2: (6.0, 0.0, 2.8),
-    3: (6.0, 6.0, 0.2),
-    4: (0.0, 6.0, 2.8),
-    5: (3.0, 3.0, 2.95),
-    6: (3.0, 0.0, 0.2),
-}
 AGREE_M = 1e-3
+
+
+def _room() -> AnchorSet:
+    """The default scenario's room: the benchmark times the solver on the geometry users get."""
+    from ..scenario import load_scenario
+
+    return load_scenario(None).anchors
 
 
 @dataclass(frozen=True)
@@ -63,7 +62,7 @@ class LocalizerBench:
 
 
 def _problems(n: int, seed: int, sigma: float) -> tuple[AnchorSet, np.ndarray, np.ndarray]:
-    anchors = AnchorSet.from_mapping(BENCH_ANCHORS)
+    anchors = _room()
     rng = np.random.default_rng(seed)
     truth = rng.uniform([0.3, 0.3, 0.3], [5.7, 5.7, 2.7], (n, 3))
     d = np.linalg.norm(truth[:, None, :] - anchors.positions[None], axis=2) + rng.normal(0.0, sigma, (n, len(anchors)))
@@ -151,7 +150,7 @@ def synthetic_batches(anchors: AnchorSet, seconds: float = 10.0, seed: int = 0, 
 
 
 def bench_localizer(method: str = "ekf", seconds: float = 10.0, seed: int = 0, host: dict | None = None) -> LocalizerBench:
-    anchors = AnchorSet.from_mapping(BENCH_ANCHORS)
+    anchors = _room()
     batches = synthetic_batches(anchors, seconds, seed)
     cfg = LocalizerConfig.from_mapping({"method": method, **(host or {})})
     loc = Localizer(cfg, anchors)

@@ -18,6 +18,14 @@ def _grid(n: int) -> tuple[int, int]:
     return math.ceil(n / cols), cols
 
 
+def _finish_grid(axes: np.ndarray, used: int, cols: int) -> None:
+    """Hide the panels a grid does not need; label time on the bottom row of those it does."""
+    for ax in axes[used:]:
+        ax.set_visible(False)
+    for ax in axes[max(0, used - cols):used]:
+        ax.set_xlabel("time since the start of the recording (s)")
+
+
 def plot_distances(data: RunData) -> Figure:
     rd = readings(data)
     stats = anchor_stats(data, rd)
@@ -81,10 +89,7 @@ def plot_distances_filtered(data: RunData) -> Figure:
                      loc="left", fontsize=9)
         ax.set_ylabel("distance (m)")
         ax.grid(alpha=0.3)
-    for ax in axes[len(ids):]:
-        ax.set_visible(False)
-    for ax in axes[max(0, len(ids) - cols):len(ids)]:
-        ax.set_xlabel("time since the start of the recording (s)")
+    _finish_grid(axes, len(ids), cols)
     axes[0].legend(loc="upper right", fontsize=8, ncols=2, markerscale=2)
     style.title(fig, data, "Corrected and filtered distances (seed fig. 5.13)",
                 "filtered: the distance Kalman filter (method seed), or the range the estimate predicts (ekf, solver)")
@@ -113,10 +118,7 @@ def plot_distances_truth(data: RunData) -> Figure:
                      f"{s.outlier_share * 100:.1f}% beyond 30 cm", loc="left", fontsize=9)
         ax.set_ylabel("distance (m)")
         ax.grid(alpha=0.3)
-    for ax in axes[len(ids):]:
-        ax.set_visible(False)
-    for ax in axes[max(0, len(ids) - cols):len(ids)]:
-        ax.set_xlabel("time since the start of the recording (s)")
+    _finish_grid(axes, len(ids), cols)
     axes[0].legend(loc="upper right", fontsize=8, markerscale=3)
     style.title(fig, data, "Measured against true distances (seed fig. 5.14)",
                 f"good readings from {rd.source}; true distance from the interpolated truth and anchors.yaml")
