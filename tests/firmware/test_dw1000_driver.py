@@ -299,7 +299,7 @@ def test_radio_ops_table_drives_the_chip(radios, core) -> None:  # type: ignore[
     ffi, lib = core
     a, b = _pair(radios)
     ra, rb = a.radio(), b.radio()
-    assert ra.ops == lib.dw1000_radio_ops() and ra.user == a.dev
+    assert ra.ops == ffi.addressof(a.dev, "radio_ops") and ra.user == a.dev  # the table is the device's own
     assert lib.dw1000_py_radio_rx_start(rb) == 0
     assert lib.dw1000_py_radio_tx_start(ra, b"via ops", 7, 0) == 0
     _run_until_irq(b)

@@ -60,14 +60,6 @@ static int dw1000_ops_rx_read(void *user, uint8_t *buf, size_t cap);
 static uwb_ts dw1000_ops_tx_timestamp(void *user);
 static uwb_ts dw1000_ops_rx_timestamp(void *user);
 
-static const struct radio_ops dw1000_radio_ops_table = {
-	.tx_start = dw1000_ops_tx_start,
-	.rx_start = dw1000_ops_rx_start,
-	.trx_off = dw1000_ops_trx_off,
-	.rx_read = dw1000_ops_rx_read,
-	.tx_timestamp = dw1000_ops_tx_timestamp,
-	.rx_timestamp = dw1000_ops_rx_timestamp,
-};
 
 /* --- little-endian helpers: the DW1000 sends the least significant octet first */
 
@@ -654,12 +646,16 @@ static uwb_ts dw1000_ops_rx_timestamp(void *user)
 	return ts;
 }
 
-const struct radio_ops *dw1000_radio_ops(void)
-{
-	return &dw1000_radio_ops_table;
-}
-
 struct radio dw1000_radio(struct dw1000_dev *dev)
 {
-	return (struct radio){.ops = &dw1000_radio_ops_table, .user = dev};
+	/* The table lives in the device's own struct: no file-scope object, one per radio. */
+	dev->radio_ops = (struct radio_ops){
+		.tx_start = dw1000_ops_tx_start,
+		.rx_start = dw1000_ops_rx_start,
+		.trx_off = dw1000_ops_trx_off,
+		.rx_read = dw1000_ops_rx_read,
+		.tx_timestamp = dw1000_ops_tx_timestamp,
+		.rx_timestamp = dw1000_ops_rx_timestamp,
+	};
+	return (struct radio){.ops = &dev->radio_ops, .user = dev};
 }

@@ -16,7 +16,7 @@ struct dw1000_counters {
 };
 struct dw1000_dev {
 	struct dw1000_config cfg; uint32_t sys_cfg; bool rx_on; bool ready;
-	struct dw1000_counters count; ...;
+	struct dw1000_counters count; struct radio_ops radio_ops; ...;
 };
 
 #define DW1000_DEV_ID_VALUE ...
@@ -40,7 +40,6 @@ int dw1000_tx_timestamp(struct dw1000_dev *dev, uwb_ts *ts);
 int dw1000_rx_timestamp(struct dw1000_dev *dev, uwb_ts *ts);
 int dw1000_sys_time(struct dw1000_dev *dev, uwb_ts *ts);
 int dw1000_irq_handle(struct dw1000_dev *dev, enum radio_event *ev);
-const struct radio_ops *dw1000_radio_ops(void);
 struct radio dw1000_radio(struct dw1000_dev *dev);
 
 /* SPI ops calling back into Python; `user` is a cffi handle on the test's bus object. */

@@ -67,6 +67,7 @@ struct dw1000_dev {
 	bool rx_on;          /* the receiver was enabled and no RX event has ended it yet */
 	bool ready;          /* dw1000_init() succeeded */
 	struct dw1000_counters count;
+	struct radio_ops radio_ops; /* filled by dw1000_radio() */
 };
 
 /* The defaults of uwbloc, the same radio settings as Bitcraze's Loco system (channel 2,
@@ -122,8 +123,8 @@ int dw1000_sys_time(struct dw1000_dev *dev, uwb_ts *ts);
  * frame gets a correct timestamp. */
 int dw1000_irq_handle(struct dw1000_dev *dev, enum radio_event *ev);
 
-/* The radio ops table for the engines; its `user` must be the struct dw1000_dev *. */
-const struct radio_ops *dw1000_radio_ops(void);
+/* The radio as the engines drive it: ops in dev->radio_ops (filled here), user = dev. Call it
+ * after dw1000_init(), which clears the struct. */
 struct radio dw1000_radio(struct dw1000_dev *dev);
 
 #endif
