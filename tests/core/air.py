@@ -14,27 +14,25 @@ from .exchange import C_AIR, Clock
 AIR_TIME_S = Fraction(200, 10**6)
 
 
-class Port:
-    """One node's radio: the RadioPort the C engine calls, and the engine it drives."""
+class FakeRadio:
+    """A RadioPort whose received frame and timestamps are plain attributes; it keeps what was
+    sent and how often the receiver was started. Subclasses decide where frames go."""
 
-    def __init__(self, air: "Air", position_m: float, clock: Clock) -> None:
-        self.air, self.position_m, self.clock = air, position_m, clock
+    def __init__(self) -> None:
         self.rx_on = False
         self.rx_buf: bytes | None = None
         self.tx_ts = self.rx_ts = 0
-        self.engine: object = None
         self.sent: list[bytes] = []
-        self._generation = 0
+        self.rx_starts = 0
 
-    # RadioPort
     def tx_start(self, frame: bytes, flags: int) -> int:
         self.rx_on = False
         self.sent.append(frame)
-        self.air.transmit(self, frame, bool(flags & 1))
         return 0
 
     def rx_start(self) -> int:
         self.rx_on = True
+        self.rx_starts += 1
         return 0
 
     def trx_off(self) -> None:
@@ -48,6 +46,21 @@ class Port:
 
     def rx_timestamp(self) -> int:
         return self.rx_ts
+
+
+class Port(FakeRadio):
+    """One node's radio on the air, and the engine it drives."""
+
+    def __init__(self, air: "Air", position_m: float, clock: Clock) -> None:
+        super().__init__()
+        self.air, self.position_m, self.clock = air, position_m, clock
+        self.engine: object = None
+        self._generation = 0
+
+    def tx_start(self, frame: bytes, flags: int) -> int:
+        super().tx_start(frame, flags)
+        self.air.transmit(self, frame, bool(flags & 1))
+        return 0
 
     # engine plumbing
     def deliver(self, event: RadioEvent) -> None:

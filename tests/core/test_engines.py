@@ -6,7 +6,7 @@ import pytest
 from uwbloc.core.engines import AnchorEngine, AnchorSettings, RadioEvent, TagEngine, TagSettings
 from uwbloc.protocol import DistFlag, MacHeader, UwbAnswer, UwbPing, UwbReport, decode_uwb
 
-from .air import Air, Port
+from .air import Air, Port, FakeRadio
 from .exchange import Clock
 
 PAN = 0xDECA
@@ -74,34 +74,8 @@ def test_lost_reports_keep_the_last_value() -> None:
     assert not e.flags & DistFlag.REPLACED and abs(e.value_mm - 6000) <= 5
 
 
-class ScriptedRadio:
+class ScriptedRadio(FakeRadio):
     """A radio whose frames and timestamps the test sets by hand."""
-
-    def __init__(self) -> None:
-        self.sent: list[bytes] = []
-        self.rx_buf: bytes | None = None
-        self.rx_ts = self.tx_ts = 0
-        self.rx_starts = 0
-
-    def tx_start(self, frame: bytes, flags: int) -> int:
-        self.sent.append(frame)
-        return 0
-
-    def rx_start(self) -> int:
-        self.rx_starts += 1
-        return 0
-
-    def trx_off(self) -> None:
-        pass
-
-    def rx_frame(self) -> bytes | None:
-        return self.rx_buf
-
-    def tx_timestamp(self) -> int:
-        return self.tx_ts
-
-    def rx_timestamp(self) -> int:
-        return self.rx_ts
 
 
 def hdr(seq: int, dst: int, src: int, pan: int = PAN) -> MacHeader:
