@@ -15,7 +15,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 REPORTS = ("ERROR: AddressSanitizer", "runtime error:", "SUMMARY: UndefinedBehaviorSanitizer")
 SUITES = ["tests/core", "tests/estimate/test_est_rekf_kernel.py", "tests/estimate/test_est_localizer.py",
-          "tests/sim/test_medium.py", "tests/firmware/test_dw1000_driver.py"]
+          "tests/sim/test_medium.py", "tests/firmware/test_dw1000_driver.py",
+          "tests/firmware/test_dw1000_delayed_tx.py"]
 
 pytestmark = pytest.mark.slow
 

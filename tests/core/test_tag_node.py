@@ -63,22 +63,25 @@ def test_the_host_switches_the_deck_between_ranging_and_listening() -> None:
     assert node.ctx.count.mode_changes == 2
 
 
-def test_a_frame_sent_before_the_switch_leaves_the_listener_listening() -> None:
+def listening() -> tuple[ScriptedRadio, TagNode]:
+    """A deck switched to TDoA right after power-on (its first PING on its way); the radio's
+    record of ops starts afresh."""
     radio = ScriptedRadio()
     node = make(radio)
     node.on_event(RadioEvent.INIT, 0)
     node.handle_app(config_set(TagMode.TDOA), 10)
     radio.ops.clear()
+    return radio, node
+
+
+def test_a_frame_sent_before_the_switch_leaves_the_listener_listening() -> None:
+    radio, node = listening()
     node.on_event(RadioEvent.PACKET_SENT, 20)  # the PING's TXFRS, seen after the switch
     assert radio.ops == ["trx_off", "rx_start"] and radio.rx_on
 
 
 def test_an_unchanged_mode_in_a_config_set_does_not_restart_the_listener() -> None:
-    radio = ScriptedRadio()
-    node = make(radio)
-    node.on_event(RadioEvent.INIT, 0)
-    node.handle_app(config_set(TagMode.TDOA), 10)
-    radio.ops.clear()
+    radio, node = listening()
     reply = decode_app(node.handle_app(config_set(TagMode.TDOA, ids=(4, 5)), 20))
     assert isinstance(reply, AppConfig) and reply.anchor_ids[:2] == (4, 5) and radio.ops == []
 
