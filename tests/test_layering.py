@@ -17,8 +17,9 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "host" / "uwbloc"
 
 #: Units (top-level modules and subpackages of uwbloc) that may use the simulator: the
-#: simulator itself, what sets it up or runs it, the benchmarks, and the command line.
-SIMULATOR_SIDE = {"sim", "scenario", "sim_session", "bench", "cli", "__main__"}
+#: simulator itself, what sets it up or runs it (a flight, a simulated classroom), the
+#: benchmarks, and the command line.
+SIMULATOR_SIDE = {"sim", "scenario", "sim_session", "classroom_sim", "bench", "cli", "__main__"}
 
 
 def _modules() -> dict[str, Path]:
@@ -148,7 +149,7 @@ def test_production_never_reaches_the_simulator() -> None:
                 if v not in seen:
                     seen.add(v)
                     todo.append(v)
-        assert not seen & {"sim", "scenario", "sim_session"}, f"uwbloc.{unit} reaches the simulator"
+        assert not seen & {"sim", "scenario", "sim_session", "classroom_sim"}, f"uwbloc.{unit} reaches the simulator"
 
 
 def test_only_the_command_line_imports_the_command_line() -> None:
