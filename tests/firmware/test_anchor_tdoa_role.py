@@ -38,9 +38,9 @@ TAG_AT = (2.0, 3.5, 1.0)
 CDEF = """
 struct tdoa_anchor_config { uint16_t pan_id; uint16_t address; uint8_t anchor_id; uint8_t slot; uint8_t slot_count;
     uint16_t slot_us; uint16_t distance_gate_mm; uint16_t margin_us; };
-struct tdoa_anchor_counters { uint32_t sent; uint32_t late; uint32_t tx_errors; uint32_t heard; uint32_t distance_samples;
-    uint32_t distance_outliers; uint32_t slot_conflicts; uint32_t id_conflicts; uint32_t stamp_changes; uint32_t ignored;
-    uint32_t radio_errors; };
+struct tdoa_anchor_counters { uint32_t sent; uint32_t late; uint32_t tx_errors; uint32_t heard;
+    uint32_t distance_samples; uint32_t distance_outliers; uint32_t slot_conflicts; uint32_t id_conflicts;
+    uint32_t stamp_changes; uint32_t ignored; uint32_t radio_errors; };
 struct tdoa_anchor { struct tdoa_anchor_config cfg; struct tdoa_anchor_counters count; ...; };
 void tdoa_station_config(struct tdoa_anchor_config *cfg, uint8_t id);
 int tdoa_station_init(struct tdoa_anchor *a, struct dw1000_dev *dw, uint8_t id);
@@ -186,7 +186,7 @@ def test_tdoa_role_broadcasts_in_its_slot_and_a_deck_switched_to_tdoa_measures(s
     run(air, nodes, 400_000, every=(15_000, poll))
 
     errors = []
-    for a, b, tdoa_m, count in samples:
+    for a, b, tdoa_m, _count in samples:
         truth = math.dist(TAG_AT, ROOM[b]) - math.dist(TAG_AT, ROOM[a])
         errors.append(tdoa_m - truth)
     counts = [ctx.count for _, ctx in anchors]

@@ -44,8 +44,8 @@ DELAYED_SEQUENCE_MUTATIONS = {
     "no_lead_check": (r"\tif \(lead >= DW1000_TX_HALF_PERIOD \|\| lead < DW1000_TX_MIN_LEAD_TICKS\)\n"
                       r"\t\treturn dw1000_tx_late\(dev\);\n", ""),
     # HPDWARN seen but the pending transmission not cancelled: it leaves 17 s later
-    "no_trxoff_on_hpdwarn": (r"(\tif \(status & DW1000_SYS_STATUS_HPDWARN\) \{\n)\t\tDW1000_TRY\(dw1000_trx_off\(dev\)\);\n",
-                             r"\g<1>"),
+    "no_trxoff_on_hpdwarn": (r"(\tif \(status & DW1000_SYS_STATUS_HPDWARN\) \{\n)"
+                             r"\t\tDW1000_TRY\(dw1000_trx_off\(dev\)\);\n", r"\g<1>"),
     # a transmission still waiting for its time is not stopped before the next is loaded
     "pending_tx_not_stopped": (r"if \(dev->rx_on \|\| dev->tx_on\)", "if (dev->rx_on)"),
 }

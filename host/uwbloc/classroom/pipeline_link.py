@@ -26,7 +26,7 @@ import numpy as np
 from uwbloc.anchors import AnchorSet
 from uwbloc.estimate.status import StatusEvent
 from uwbloc.link.transport import LinkError, Transport
-from uwbloc.pipeline.poller import PollError
+from uwbloc.pipeline.deck_config import PollError
 from uwbloc.pipeline.pose import Pose
 from uwbloc.pipeline.runner import HostPipeline, HostSettings
 
