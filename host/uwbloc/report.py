@@ -7,14 +7,22 @@ anchors {id: {success_rate, bad_readings, corrected, ...}}, and sim_speed_x for 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from uwbloc.anchors import AnchorSet
-from uwbloc.estimate.crlb import crlb_rmse
+from uwbloc.estimate.crlb import CrlbResult, crlb_rmse
+from uwbloc.estimate.ekf import RangeEkf
+from uwbloc.estimate.status import StatusEvent
 from uwbloc.metrics import ErrorStats
+from uwbloc.pipeline.stats import PipelineStats
+
+
+#: A range noise: metres, or a function of the anchors' distances giving each range's std.
+Sigma = float | Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass
@@ -36,12 +44,10 @@ class RunRecord:
             self.truth.append(truth)
 
 
-def _pct(values: list[float] | np.ndarray, q: float) -> float | None:
-    return float(np.percentile(values, q)) if len(values) else None
-
-
-def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float = 1.0) -> dict[str, Any]:
-    """Error against truth and the bound, skipping the filter's first `warmup_s` (convergence)."""
+def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: Sigma, warmup_s: float = 1.0,
+             bound_of: Callable[[np.ndarray], CrlbResult] | None = None) -> dict[str, Any]:
+    """Error against truth and the bound, skipping the filter's first `warmup_s` (convergence).
+    bound_of(path) gives the bound along the true path (default: the range bound for `sigma`)."""
     if not rec.truth:
         return {}
     t = np.asarray(rec.t)
@@ -50,7 +56,8 @@ def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float =
     stats = ErrorStats.from_arrays(est, tru)
     out: dict[str, Any] = stats.to_dict()
     out["rmse_xy_per_axis_m"] = stats.rmse_xy_per_axis
-    bound = crlb_rmse(anchors, tru[:: max(1, len(tru) // 2000)], sigma)  # type: ignore[arg-type]
+    path = tru[:: max(1, len(tru) // 2000)]
+    bound = bound_of(path) if bound_of is not None else crlb_rmse(anchors, path, sigma)
     out["crlb_rmse_m"] = bound.to_dict()["rmse_m"]
     out["crlb"] = bound.to_dict()
     out["scored_from_s"] = float(t[keep][0] - t[0]) if keep.any() else 0.0
@@ -84,31 +91,39 @@ def consistency(rec: RunRecord, keep: np.ndarray, err: np.ndarray) -> dict[str, 
     out["nees"] = float(np.mean(d2[has]) / 3.0) if has.any() else None
     ok = status == "ok"
     e3 = np.linalg.norm(err, axis=1)
-    out["ok"] = {"poses": int(ok.sum()), "coverage_95": float(np.mean(d2[ok & has] <= CHI2_3DOF_95)) if (ok & has).any() else None,
+    ok_cov = float(np.mean(d2[ok & has] <= CHI2_3DOF_95)) if (ok & has).any() else None
+    out["ok"] = {"poses": int(ok.sum()), "coverage_95": ok_cov,
                  "max_m": float(e3[ok].max()) if ok.any() else None,
                  "over_limit": int(np.sum(e3[ok] > OK_LIMIT_M)), "limit_m": OK_LIMIT_M}
     return out
 
 
-def timing(latency_s: list[float], processing_s: list[float], update_rate_hz: float) -> dict[str, Any]:
-    return {
-        "update_rate_hz": update_rate_hz,
-        "latency_ms": {"p50": _ms(_pct(latency_s, 50)), "p99": _ms(_pct(latency_s, 99))},
-        "processing_ms": {"p50": _ms(_pct(processing_s, 50)), "p99": _ms(_pct(processing_s, 99))},
-    }
+class ScoredPipeline(Protocol):
+    """What a run is scored by: HostPipeline's (or TdoaPipeline's) stats and events."""
+
+    @property
+    def stats(self) -> PipelineStats: ...
+
+    @property
+    def events(self) -> tuple[StatusEvent, ...]: ...
 
 
-def pipeline_metrics(pipeline: Any, record: RunRecord, anchors: AnchorSet, sigma: Any) -> dict[str, Any]:
+def pipeline_metrics(pipeline: ScoredPipeline, record: RunRecord, anchors: AnchorSet, sigma: Sigma,
+                     bound_of: Callable[[np.ndarray], CrlbResult] | None = None) -> dict[str, Any]:
     """Everything a run of a HostPipeline is scored by; accuracy only where truth was paired.
     `anchors` are the true positions (for the bound), `sigma` the range noise (metres, or a
     function of the distance)."""
-    st, ps = pipeline.stats, pipeline.poller.stats
+    st = pipeline.stats
     m: dict[str, Any] = {"poses": st.poses, "ok_poses": st.ok_poses}
     if record.truth:
-        m.update(accuracy(record, anchors, sigma))
-    m.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
-    m["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
-                 "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
+        m.update(accuracy(record, anchors, sigma, bound_of=bound_of))
+    m["update_rate_hz"] = st.update_rate_hz
+    m["latency_ms"] = {"p50": _ms(st.latency.p50_s), "p99": _ms(st.latency.p99_s)}
+    m["processing_ms"] = {"p50": _ms(st.processing.p50_s), "p99": _ms(st.processing.p99_s)}
+    p = st.polls
+    m["poll"] = {"rate_hz": p.rate_hz, "jitter_ms": p.jitter_ms, "skipped": p.skipped,
+                 "timeouts": p.timeouts, "bad_replies": p.bad_replies,
+                 "restored_connections": st.restored_connections}
     m["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
                    for e in pipeline.events]
     m["status"] = {s: record.status.count(s) for s in sorted(set(record.status))}
@@ -118,24 +133,31 @@ def pipeline_metrics(pipeline: Any, record: RunRecord, anchors: AnchorSet, sigma
     return m
 
 
-def learnt_biases(pipeline: Any) -> dict[str, Any]:
+def learnt_biases(pipeline: object) -> dict[str, Any]:
     """The range bias the host takes off each anchor's raw readings at the end of the run (a
     calibrated anchor_offsets_m, plus what the estimator has learnt: the common offset and the
-    anchor's own), with the learnt part's std: never applied silently, always shown."""
-    ekf = getattr(pipeline.localizer, "ekf", None)
-    if ekf is None or not ekf.biases_initialized:
-        return {}
+    anchor's own), with the learnt part's std: never applied silently, always shown. (A
+    calibrated range_bias model from the anchors file comes off before all of these.)"""
+    localizer = getattr(pipeline, "localizer", None)
+    ekf = getattr(localizer, "ekf", None)
+    if localizer is None or not isinstance(ekf, RangeEkf) or not ekf.biases_initialized:
+        return {}  # no range EKF (another method, or TDoA), or no track yet
     own = ekf.anchor_biases()
     offset = ekf.offset_m or 0.0
     offset_std = float(np.sqrt(ekf.p[ekf.kin, ekf.kin])) if ekf.offset else 0.0
     suspects = ekf.suspects()
-    calibrated = pipeline.localizer.config.anchor_offsets_m
+    calibrated = localizer.config.anchor_offsets_m
     out = {}
-    for i, a in enumerate(pipeline.anchors.ids):
+    for i, a in enumerate(localizer.anchors.ids):
         b, sd = (own[0][i], own[1][i]) if own is not None else (0.0, 0.0)
         out[str(a)] = {"learnt_bias_m": float(calibrated.get(a, 0.0) + offset + b),
                        "learnt_bias_std_m": float(np.hypot(sd, offset_std)), "suspect": bool(suspects[i])}
     return out
+
+
+def slot_metrics(slot_count: int, slot: int) -> dict[str, Any]:
+    """The TWR time slot the deck ranged in (docs/multi-tag.md): `slots` in the metrics."""
+    return {"slot_count": slot_count, "slot": slot if slot_count else None}
 
 
 def _ms(x: float | None) -> float | None:
@@ -157,8 +179,8 @@ def table(m: dict[str, Any], title: str) -> str:
                      f"   (rmse / bound {r['3d'] / b['3d']:.2f})")
         if m.get("coverage_95") is not None:
             ok = m["ok"]
-            lines.append(f"  uncertainty     coverage_95 {m['coverage_95']:.3f} (truth inside the 95 % ellipsoid)  nees "
-                         f"{m['nees']:.2f}   ok poses {ok['poses']}, worst {_cm(ok['max_m'])} cm, "
+            lines.append(f"  uncertainty     coverage_95 {m['coverage_95']:.3f} (truth inside the 95 % ellipsoid)"
+                         f"  nees {m['nees']:.2f}   ok poses {ok['poses']}, worst {_cm(ok['max_m'])} cm, "
                          f"{ok['over_limit']} beyond {ok['limit_m'] * 100:.0f} cm")
     lat, proc = m.get("latency_ms", {}), m.get("processing_ms", {})
     if lat.get("p50") is not None:
@@ -170,6 +192,9 @@ def table(m: dict[str, Any], title: str) -> str:
         p = m["poll"]
         lines.append(f"  polls           {p['rate_hz']:.1f} /s  jitter {p['jitter_ms']:.2f} ms  "
                      f"skipped {p['skipped']}  lost replies {p['timeouts']}")
+    slots = m.get("slots") or {}
+    if slots.get("slot_count"):
+        lines.append(f"  time slot       {slots['slot']} of {slots['slot_count']}")
     if m.get("anchors"):
         lines.append("  anchor  success  bad readings  corrected  bias cm  std cm  nlos %   learnt bias cm")
         for aid, a in m["anchors"].items():
@@ -177,12 +202,53 @@ def table(m: dict[str, Any], title: str) -> str:
             rate = "-" if sr is None else f"{sr * 100:.1f}%"
             share = a.get("outlier_share")
             learnt = "-" if a.get("learnt_bias_m") is None else \
-                f"{a['learnt_bias_m'] * 100:+6.1f} +- {a['learnt_bias_std_m'] * 100:.1f}" + (" suspect" if a.get("suspect") else "")
+                f"{a['learnt_bias_m'] * 100:+6.1f} +- {a['learnt_bias_std_m'] * 100:.1f}" \
+                + (" suspect" if a.get("suspect") else "")
             lines.append(f"  {aid:>6}  {rate:>7}  {a.get('bad_readings', 0):>12}"
                          f"  {a.get('corrected', 0):>9}  {_cm(a.get('bias_m')):>7}  {_cm(a.get('std_m')):>6}"
                          f"  {'-' if share is None else f'{share * 100:.0f}':>6}   {learnt}")
-    if "sim_speed_x" in m:
-        lines.append(f"  simulation      {m['sim_speed_x']:.1f}x real time")
+    lines.extend(_arena_lines(m))
     for ev in m.get("events", [])[:20]:
         lines.append(f"  event  t={ev['t_s']:7.2f} s  {ev['message']}")
+    return "\n".join(lines)
+
+
+def _arena_lines(m: dict[str, Any]) -> list[str]:
+    lines = []
+    air, frames = m.get("airtime"), m.get("frames")
+    if air and frames:
+        lines.append(f"  air             busy {air['overall'] * 100:.1f}% (peak second {air['peak'] * 100:.1f}%)  "
+                     f"frames {frames['on_air']}  collisions {frames['collisions']}  "
+                     f"PINGs refused out of slot {m.get('out_of_slot', 0)}")
+    if m.get("sim_speed_x") is not None:
+        lines.append(f"  simulation      {m['sim_speed_x']:.1f}x real time")
+    return lines
+
+
+def tags_table(m: dict[str, Any], title: str) -> str:
+    """Several Crazyflies: one line each (docs/metrics.md `tags`), then the arena's air."""
+    lines = [title, "  tag           slot   rmse 3d  p95    bound   updates/s  fresh/s  rangings/s  success",
+             "                       cm       cm     cm"]
+    span = max(float(m.get("duration_s") or 0.0), 1e-9)
+    for name, t in (m.get("tags") or {}).items():
+        slots = t.get("slots") or {}
+        slot = f"{slots['slot']}/{slots['slot_count']}" if slots.get("slot_count") else "-"
+        r, b = t.get("rmse_m") or {}, t.get("crlb_rmse_m") or {}
+        good, total = t.get("good_rangings", 0), t.get("rangings", 0)
+        success = f"{good / total * 100:.1f}%" if total else "-"
+        lines.append(f"  {name:<12}  {slot:>5}  {_cm(r.get('3d')):>7}  {_cm(t.get('p95_m')):>5}  {_cm(b.get('3d')):>6}"
+                     f"  {t.get('update_rate_hz', 0.0):>9.1f}  {t.get('fresh_update_rate_hz', 0.0):>7.1f}"
+                     f"  {good / span:>10.1f}  {success:>7}")
+    if any("alone" in t for t in (m.get("tags") or {}).values()):
+        lines.append("  alone, without slots (the room to itself):  rmse 3d cm   rangings/s   rmse here / alone")
+        for name, t in m["tags"].items():
+            alone = t.get("alone") or {}
+            ratio = t.get("rmse_vs_alone")
+            lines.append(f"  {name:<12}  {_cm((alone.get('rmse_m') or {}).get('3d')):>32}"
+                         f"  {(alone.get('good_rangings') or 0) / span:>11.1f}"
+                         f"  {'-' if ratio is None else f'{ratio:.2f}':>18}")
+    lines.extend(_arena_lines(m))
+    for name, t in (m.get("tags") or {}).items():
+        for ev in t.get("events", [])[:5]:
+            lines.append(f"  event  t={ev['t_s']:7.2f} s  {name}: {ev['message']}")
     return "\n".join(lines)

@@ -7,29 +7,36 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 
 from uwbloc.anchors import AnchorFileError, AnchorSet, parse_anchors
 from uwbloc.configfile import ConfigError, parse_dataclass
-from uwbloc.estimate.config import LocalizerConfig
-from uwbloc.pipeline.attitude import AttitudeSettings
-from uwbloc.pipeline.poller import PollSettings
-from uwbloc.pipeline.runner import HostSettings
-from uwbloc.sim.arena import AnchorChange, AnchorFailure, ArenaConfig, TagFirmware
+from uwbloc.host_settings import HostSettings, parse_host
+from uwbloc.pipeline.slots import check_slots
+from uwbloc.sim.arena import RADIO_ADDRESS_MAX, AnchorChange, AnchorFailure, ArenaConfig, TagFirmware, TagSpec
 from uwbloc.sim.attitude import AttitudeModel
 from uwbloc.sim.link import LinkModel
 from uwbloc.sim.medium import RadioModel
-from uwbloc.sim.setup import SetupConfig
 from uwbloc.sim.trajectory import KINDS, YAW_MODES, TrajectoryConfig
 
-TOP_KEYS = ("duration_s", "seed", "anchors", "trajectory", "radio", "link", "crazyflie", "setup", "host")
-# Scenarios shipped with uwbloc, by name (`uwbloc sim --scenario ideal`): data/<name>_scenario.yaml
-SHIPPED = ("default", "ideal")
+TOP_KEYS = ("duration_s", "seed", "hardware_seed", "anchors", "trajectory", "tags", "radio", "link", "crazyflie",
+            "setup", "host")
+_TAG_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,31}$")  # a folder name in recordings
+
+
+@dataclass(frozen=True)
+class SetupConfig:
+    """The set-up before a flight (`setup:`, run by sim_setup.py): what the host flies on."""
+    anchors: Literal["calibrate", "scenario"] = "scenario"  # calibrate: `uwbloc calibrate --sim`'s anchors
+    offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # calibrate --offset (the reference anchors' height)
+    delays: Literal["auto", "per-anchor", "common", "off"] = "auto"  # calibrate --delays
+    rangings: int = 20                               # calibrate --rangings
 
 
 @dataclass(frozen=True)
@@ -40,11 +47,34 @@ class Scenario:
     duration_s: float
     source: str
     mapping: dict[str, Any]   # the scenario as read, with defaults filled in (for recordings)
+    slots: dict[str, int] = dataclasses.field(default_factory=dict)  # tag name -> the registry's slot
     setup: SetupConfig = SetupConfig()
+    pads: dict[str, tuple[float, float, float]] = dataclasses.field(default_factory=dict)  # tag name -> its pad
 
     @property
     def anchors(self) -> AnchorSet:
         return self.arena.anchors
+
+    @property
+    def multi(self) -> bool:
+        """The scenario lists its Crazyflies (`tags:`): several pipelines, results per tag."""
+        return bool(self.arena.tags)
+
+    def host_for(self, tag: TagSpec) -> HostSettings:
+        """The host settings of one Crazyflie's pipeline: the `host:` section, its slot and its
+        take-off pad (`start_position_m`, when the tag's entry names one)."""
+        host = self.host
+        slot = self.slots.get(tag.name)
+        if slot is not None:
+            host = dataclasses.replace(host, slot=slot)
+        pad = self.pads.get(tag.name)
+        if pad is not None:
+            host = dataclasses.replace(host, localizer=dataclasses.replace(host.localizer, start_position_m=pad))
+        return host
+
+
+# Scenarios shipped with uwbloc, by name (`uwbloc sim --scenario ideal`): data/<name>_scenario.yaml
+SHIPPED = ("default", "ideal", "classroom")
 
 
 def default_text(name: str = "default") -> str:
@@ -57,7 +87,7 @@ def default_mapping(name: str = "default") -> dict[str, Any]:
 
 
 def shipped_name(path: str | Path | None) -> str | None:
-    """The shipped scenario `path` names (None for the default), or None for a file."""
+    """The shipped scenario `path` names ("default" for None), or None for a file."""
     if path is None:
         return "default"
     if str(path) in SHIPPED and not Path(path).exists():
@@ -66,7 +96,8 @@ def shipped_name(path: str | Path | None) -> str | None:
 
 
 def load_scenario(path: str | Path | None) -> Scenario:
-    """The scenario in `path`, a shipped one by name (`ideal`), or the default when path is None."""
+    """The scenario in `path`, a shipped one by name (`ideal`, `classroom`), or the default when
+    path is None."""
     data, source = read_scenario_mapping(path)
     return parse_scenario(data, source)
 
@@ -131,7 +162,10 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
         anchors = parse_anchors(data["anchors"], f"{source}: anchors")
     except AnchorFileError as e:
         raise ConfigError(str(e)) from None
-    duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed") if k in data}, source)
+    if anchors.range_bias is not None:  # the room's true anchors have no calibration to apply
+        raise ConfigError(f"{source}: anchors: range_bias belongs in the host's anchors file (--anchors), "
+                          "not in the simulated room")
+    duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed", "hardware_seed") if k in data}, source)
     if duration.duration_s <= 0:
         raise ConfigError(f"{source}.duration_s: must be > 0")
 
@@ -157,50 +191,113 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
     for key in cf:
         if key not in ("attitude", "firmware"):
             raise ConfigError(f"{source}.crazyflie.{key}: unknown key (known: attitude, firmware)")
-    attitude = parse_dataclass(AttitudeModel, _section(cf, "attitude", f"{source}.crazyflie"), f"{source}.crazyflie.attitude")
-    firmware = parse_dataclass(TagFirmware, _section(cf, "firmware", f"{source}.crazyflie"), f"{source}.crazyflie.firmware")
+    attitude = parse_dataclass(AttitudeModel, _section(cf, "attitude", f"{source}.crazyflie"),
+                               f"{source}.crazyflie.attitude")
+    firmware = parse_dataclass(TagFirmware, _section(cf, "firmware", f"{source}.crazyflie"),
+                               f"{source}.crazyflie.firmware")
     if firmware.reply_timeout_us <= 0 or firmware.ranging_gap_us < 0 or not 0 <= firmware.rho_permille <= 1000 \
             or not 0 <= firmware.threshold_mm <= 65535:
         raise ConfigError(f"{source}.crazyflie.firmware: reply_timeout_us > 0, ranging_gap_us >= 0, "
                           "threshold_mm in 0-65535, rho_permille in 0-1000")
 
-    host = parse_host(_section(data, "host", source), f"{source}.host", firmware)
+    host = parse_host(_section(data, "host", source), f"{source}.host")
+    tags, slots, pads = _tags(data.get("tags"), trajectory, host, duration.duration_s, f"{source}.tags")
     setup_section = _section(data, "setup", source)
     if setup_section.get("delays") is False:  # YAML 1.1 reads a bare `off` as false
         setup_section["delays"] = "off"
     setup = parse_dataclass(SetupConfig, setup_section, f"{source}.setup")
     if not 1 <= setup.rangings <= 255:
         raise ConfigError(f"{source}.setup.rangings: must be in 1-255")
-    arena = ArenaConfig(anchors=anchors, trajectory=trajectory, radio=radio_model, attitude=attitude,
-                        firmware=firmware, anchor_failures=failures, anchor_changes=changes, seed=duration.seed)
+    arena = ArenaConfig(anchors=anchors, trajectory=trajectory, tags=tags, radio=radio_model, attitude=attitude,
+                        firmware=firmware, anchor_failures=failures, anchor_changes=changes, seed=duration.seed,
+                        hardware_seed=duration.hardware_seed)
     filled = copy.deepcopy(data)
     filled.setdefault("duration_s", duration.duration_s)
     filled.setdefault("seed", duration.seed)
-    return Scenario(arena, link, host, duration.duration_s, source, filled, setup)
+    return Scenario(arena, link, host, duration.duration_s, source, filled, slots, setup, pads)
 
 
 @dataclass(frozen=True)
 class _Top:
     duration_s: float = 30.0
     seed: int = 1
+    hardware_seed: int | None = None
 
 
 @dataclass(frozen=True)
-class _HostLink:
-    poll_period_ms: float = 15.0
-    request_timeout_ms: float = 5.0
+class _Tag:
+    name: str = ""
+    address: str = ""
+    start_s: float = 0.0
+    slot: int | None = None
+    start_position_m: tuple[float, float, float] | None = None
 
 
-def parse_host(d: dict[str, Any], where: str = "host", firmware: TagFirmware | None = None) -> HostSettings:
-    """The `host:` section: polling and attitude keys here, everything else is the localizer's."""
-    d = dict(d)
-    link = parse_dataclass(_HostLink, {k: d.pop(k) for k in ("poll_period_ms", "request_timeout_ms") if k in d}, where)
-    if link.poll_period_ms <= 0 or link.request_timeout_ms <= 0:
-        raise ConfigError(f"{where}: poll_period_ms and request_timeout_ms must be > 0")
-    attitude = parse_dataclass(AttitudeSettings, d.pop("attitude", None) or {}, f"{where}.attitude")
-    localizer = LocalizerConfig.from_mapping(d, where)
-    return HostSettings(poll=PollSettings(link.poll_period_ms * 1e-3, link.request_timeout_ms * 1e-3),
-                        attitude=attitude, localizer=localizer)
+def radio_address(value: Any, where: str) -> int:
+    """A Crazyradio address: an integer, or ten hex digits as cfclient writes them (E7E7E7E701)."""
+    if isinstance(value, bool):
+        raise ConfigError(f"{where}: {value!r} is not a radio address (five bytes, e.g. E7E7E7E701)")
+    if isinstance(value, int):
+        n = value
+    elif isinstance(value, str) and re.fullmatch(r"(0[xX])?[0-9A-Fa-f]{10}", value.strip()):
+        n = int(value.strip().removeprefix("0x").removeprefix("0X"), 16)
+    else:
+        raise ConfigError(f"{where}: {value!r} is not a radio address (five bytes, e.g. E7E7E7E701)")
+    if not 0 <= n <= RADIO_ADDRESS_MAX:
+        raise ConfigError(f"{where}: {value!r} does not fit five bytes")
+    return n
+
+
+Pad = tuple[float, float, float]
+
+
+def _tags(items: Any, default: TrajectoryConfig, host: HostSettings, duration_s: float,
+          where: str) -> tuple[tuple[TagSpec, ...], dict[str, int], dict[str, Pad]]:
+    """The `tags:` list: {name, address, trajectory, start_s, slot, start_position_m} per
+    Crazyflie (start_position_m: its take-off pad, the host's `start_position_m` for it)."""
+    if items is None:
+        return (), {}, {}
+    if not isinstance(items, list) or not items:
+        raise ConfigError(f"{where}: expected a list of {{name, address, trajectory}}")
+    specs: list[TagSpec] = []
+    slots: dict[str, int] = {}
+    pads: dict[str, Pad] = {}
+    for i, item in enumerate(items):
+        at = f"{where}[{i}]"
+        if not isinstance(item, dict):
+            raise ConfigError(f"{at}: expected a mapping {{name, address, trajectory}}")
+        item = dict(item)
+        traj = item.pop("trajectory", None)
+        address = item.pop("address", None)
+        t = parse_dataclass(_Tag, item, at)
+        if not _TAG_NAME.match(t.name):
+            raise ConfigError(f"{at}.name: {t.name!r} is not a name (letters, digits, _ . -; at most 32)")
+        if address is None:
+            raise ConfigError(f"{at}.address: the Crazyradio address is needed (e.g. E7E7E7E701)")
+        if not 0 <= t.start_s < duration_s:
+            raise ConfigError(f"{at}.start_s: must be in [0, duration_s)")
+        trajectory = default
+        if traj is not None:
+            if not isinstance(traj, dict):
+                raise ConfigError(f"{at}.trajectory: expected a mapping")
+            traj = dict(traj)
+            points = traj.pop("points", None) or []
+            trajectory = _trajectory_checks(parse_dataclass(TrajectoryConfig, traj, f"{at}.trajectory"), points,
+                                            f"{at}.trajectory")
+        spec = TagSpec(t.name, radio_address(address, f"{at}.address"), trajectory, t.start_s)
+        for other in specs:
+            if other.name == spec.name:
+                raise ConfigError(f"{at}.name: {spec.name!r} is used twice")
+            if other.address_slot == spec.address_slot:
+                raise ConfigError(f"{at}.address: {spec.name} and {other.name} end in the same byte "
+                                  f"({spec.address_slot:#04x}): their UWB addresses would be one")
+        if t.slot is not None:
+            check_slots(host.slot_count, t.slot, f"{at}.")
+            slots[spec.name] = t.slot
+        if t.start_position_m is not None:
+            pads[spec.name] = t.start_position_m
+        specs.append(spec)
+    return tuple(specs), slots, pads
 
 
 def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> TrajectoryConfig:
@@ -312,4 +409,5 @@ def _radio_checks(m: RadioModel, where: str) -> None:
         raise ConfigError(f"{where}.nlos.episode_s: [shortest, longest] with 0 < shortest <= longest")
     o = m.orientation
     if n.jitter_m < 0 or not 0 <= o.amplitude_m <= 1 or not 0 <= o.phase_centre_m <= 1:
-        raise ConfigError(f"{where}: nlos.jitter_m must be >= 0, orientation.amplitude_m and phase_centre_m in [0, 1] m")
+        raise ConfigError(f"{where}: nlos.jitter_m must be >= 0, orientation.amplitude_m and phase_centre_m "
+                          "in [0, 1] m")

@@ -13,7 +13,7 @@ from uwbloc.estimate.localizer import Localizer
 from uwbloc.estimate.types import FRESH, VALID, BatchError, RangeBatch
 from uwbloc.metrics import ErrorStats
 
-from .estimate_synth import SimConfig, room_anchors, run, simulate
+from uwbloc.bench.synthetic import SimConfig, room_anchors, run, simulate
 
 
 def score(host: dict, sim: SimConfig | None = None, anchors: AnchorSet | None = None):  # noqa: ANN201
@@ -73,7 +73,8 @@ def test_common_offset_is_recovered() -> None:
     assert loc.ekf.offset_m == pytest.approx(0.20, abs=0.02)
     assert stats.rmse_3d <= 0.06
     # without the offset (and the per-anchor biases, which would absorb it) the fix is dragged
-    without, _, _, _ = score({"ekf": {"estimate_offset": False, "anchor_bias_std_m": 0.0}}, SimConfig(common_bias_m=0.20))
+    without, _, _, _ = score({"ekf": {"estimate_offset": False, "anchor_bias_std_m": 0.0}},
+                             SimConfig(common_bias_m=0.20))
     assert without.rmse_3d > 3 * stats.rmse_3d
 
 
@@ -126,7 +127,8 @@ def test_latency_compensation_predicts_to_the_output_time() -> None:
 
 
 def test_coplanar_anchors() -> None:
-    flat = AnchorSet.from_mapping({1: (0, 0, 2.6), 2: (6, 0, 2.6), 3: (6, 6, 2.6), 4: (0, 6, 2.6), 5: (3, 0, 2.6), 6: (3, 6, 2.6)})
+    flat = AnchorSet.from_mapping({1: (0, 0, 2.6), 2: (6, 0, 2.6), 3: (6, 6, 2.6), 4: (0, 6, 2.6), 5: (3, 0, 2.6),
+                                   6: (3, 6, 2.6)})
     with pytest.raises(AnchorFileError, match="coplanar"):
         Localizer(LocalizerConfig(), flat)
     # seed 4.4: with z from one anchor, x, y are solved at the current z and z from anchor 5

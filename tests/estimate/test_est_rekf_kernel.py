@@ -36,11 +36,13 @@ def gate(long: float = 4.0, short: float = 4.0, huber: float = 0.0, lam: float =
     return g
 
 
-def transition(dims: int, orders: int, offset: bool, dt: float, blocks: tuple = (), na: int = 6) -> tuple[np.ndarray, np.ndarray]:
+def transition(dims: int, orders: int, offset: bool, dt: float, blocks: tuple = (),
+               na: int = 6) -> tuple[np.ndarray, np.ndarray]:
     """F and Q for white noise on the highest derivative (e.g. Bar-Shalom, Li, Kirubarajan 6.2),
     a random-walk offset and first-order Gauss-Markov bias blocks."""
     k = orders - 1
-    f1 = np.array([[dt ** (j - i) / math.factorial(j - i) if j >= i else 0.0 for j in range(orders)] for i in range(orders)])
+    f1 = np.array([[dt ** (j - i) / math.factorial(j - i) if j >= i else 0.0 for j in range(orders)]
+                   for i in range(orders)])
     q1 = np.array([[dt ** (2 * k + 1 - i - j) / (math.factorial(k - i) * math.factorial(k - j) * (2 * k + 1 - i - j))
                     for j in range(orders)] for i in range(orders)])
     fd, qd = [np.kron(f1, np.eye(dims))], [np.kron(q1, np.eye(dims))]
@@ -76,7 +78,8 @@ def test_predict_is_f_p_ft_plus_q(orders: int, dims: int, offset: bool, blocks: 
     assert np.allclose(xc, f @ x) and np.allclose(pc, f @ p @ f.T + q)
 
 
-def geometry(x: np.ndarray, rows: np.ndarray, dt: np.ndarray, offset: bool, blocks: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def geometry(x: np.ndarray, rows: np.ndarray, dt: np.ndarray, offset: bool,
+             blocks: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """H and predicted ranges of a constant-velocity state for readings taken dt before it."""
     pos = x[:3] + dt[:, None] * x[3:6]
     diff = pos - ROOM[rows]

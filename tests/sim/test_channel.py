@@ -31,7 +31,8 @@ def test_uncalibrated_ranges_read_short_as_bitcraze_measured(realistic) -> None:
     0.10-0.45 m short (10-90 %: the patterns of two nodes add to the delays), centred near
     0.3, and the anchors' delay shares spread >= 7 cm std."""
     model = realistic.arena.radio
-    model = dataclasses.replace(model, nlos=dataclasses.replace(model.nlos, share=0.0, body_share=0.0, anchor_share=0.0))
+    model = dataclasses.replace(model, nlos=dataclasses.replace(model.nlos, share=0.0, body_share=0.0,
+                                                                anchor_share=0.0))
     errors, spreads = [], []
     for seed in range(1, 41):
         ch = Channel(model, random.Random(seed))
@@ -131,7 +132,8 @@ def test_range_noise_grows_with_distance_with_heavier_tails_than_a_gaussian(real
     err: dict[int, list[float]] = {a: [] for a in pos}
     for r in cf.rangings:
         if r.distance_mm:
-            err[r.anchor_id].append(r.distance_mm / 1000 - float(np.linalg.norm(cf.trajectory.position(r.t) - pos[r.anchor_id])))
+            true_m = float(np.linalg.norm(cf.trajectory.position(r.t) - pos[r.anchor_id]))
+            err[r.anchor_id].append(r.distance_mm / 1000 - true_m)
     # remove each anchor's slowly varying bias (patterns, received level) with a running median
     resid, dist = [], []
     for a, e in err.items():
@@ -146,3 +148,39 @@ def test_range_noise_grows_with_distance_with_heavier_tails_than_a_gaussian(real
     kurtosis = np.mean(r ** 4) / np.mean(r ** 2) ** 2
     assert kurtosis > 3.5  # a Gaussian's is 3
     assert power_bias_m(1.0, -58.8) < power_bias_m(8.0, -58.8)  # APS011: strong signals read short
+
+
+def test_every_crazyflie_of_a_classroom_is_its_own_radio() -> None:
+    """The shipped classroom is the realistic room: each deck its own antenna delay and pattern,
+    registered as a Crazyflie (body shadowing), with its own NLOS process to every anchor."""
+    sc = load_scenario("classroom")
+    assert sc.setup.anchors == "calibrate" and sc.arena.radio.nlos.share > 0
+    arena = Arena(sc.arena)
+    channel = arena.medium.channel
+    assert channel is not None and len(arena.crazyflies) == 4
+    decks = [channel.nodes[cf.node.address] for cf in arena.crazyflies]
+    assert {cf.node.address for cf in arena.crazyflies} == channel.tag_addresses
+    assert len({(d.bias_m, d.pattern) for d in decks}) == 4  # four devices
+    arena.run_until(8.0)
+    for cf in arena.crazyflies:  # every Crazyflie's links to every anchor run their own chain
+        for node in arena.anchors.values():
+            key = tuple(sorted((cf.node.address, node.address)))
+            assert key in channel._links, (cf.name, node.address)
+
+
+def test_the_hardware_seed_fixes_every_device_drawn() -> None:
+    """Flights under other seeds with the same hardware_seed fly the same hardware: clocks,
+    antenna delays and the channel's per-node errors (patterns, delay shares, mounting)."""
+    base = load_scenario("classroom").arena
+
+    def devices(seed: int, hardware_seed: int | None) -> list[object]:
+        arena = Arena(dataclasses.replace(base, seed=seed, hardware_seed=hardware_seed))
+        channel = arena.medium.channel
+        assert channel is not None
+        nodes = [*arena.anchors.values(), *(cf.node for cf in arena.crazyflies)]
+        return [(n.clock.offset_ticks, n.clock.drift_ppm, n.tx_delay_s, n.rx_delay_s, channel.nodes[n.address])
+                for n in nodes]
+
+    assert devices(1, 7) == devices(2, 7)
+    assert devices(1, 7) != devices(1, 8)
+    assert devices(1, None) != devices(2, None)  # without it, each seed is other hardware

@@ -27,8 +27,8 @@ int twr_initiator_init(struct twr_initiator *in, const struct twr_initiator_conf
 
 static uwbloc_time_us twr_initiator_finish(struct twr_initiator *in, int result, int32_t distance_mm)
 {
-	if (result != UWBLOC_OK)
-		in->radio.ops->trx_off(in->radio.user);
+	if (result != UWBLOC_OK) /* the next exchange starts from an idle radio (tx_start again) */
+		(void)in->radio.ops->trx_off(in->radio.user);
 	in->result = result;
 	in->distance_mm = result == UWBLOC_OK ? distance_mm : 0;
 	in->state = TWR_INIT_DONE;
@@ -52,7 +52,12 @@ uwbloc_time_us twr_initiator_start(struct twr_initiator *in, uint16_t target, uw
 	in->seq++;
 	in->result = UWBLOC_OK;
 	in->distance_mm = 0;
-	struct proto_uwb_ping ping = {.hdr = twr_initiator_header(in)};
+	in->started_us = now;
+	in->answered = false;
+	struct proto_uwb_ping ping = {
+		.hdr = twr_initiator_header(in),
+		.slot = in->claim.slot, .slot_count = in->claim.slot_count, .phase_us = in->claim.phase_us,
+	};
 	int len = proto_uwb_ping_encode(&ping, frame, sizeof frame);
 	if (len < 0)
 		return twr_initiator_finish(in, len, 0);
@@ -82,16 +87,26 @@ static int twr_initiator_read(struct twr_initiator *in, uint8_t type, uint8_t *f
 	return len;
 }
 
-static uwbloc_time_us twr_initiator_on_answer(struct twr_initiator *in)
+/* The receiver stopped (a frame that was not the answer, an RX error or timeout): back on, or,
+ * if the radio refuses, the exchange fails now rather than at its deadline. */
+static uwbloc_time_us twr_initiator_keep_listening(struct twr_initiator *in)
+{
+	if (in->radio.ops->rx_start(in->radio.user) < 0)
+		return twr_initiator_finish(in, UWBLOC_ERR_RADIO, 0);
+	return in->deadline;
+}
+
+static uwbloc_time_us twr_initiator_on_answer(struct twr_initiator *in, uwbloc_time_us now)
 {
 	uint8_t frame[PROTO_UWB_ANSWER_SIZE + 1];
 	int len = twr_initiator_read(in, PROTO_UWB_TYPE_ANSWER, frame, sizeof frame);
 	struct proto_uwb_answer answer;
-	if (len < 0 || proto_uwb_answer_decode(&answer, frame, (size_t)len) < 0) {
-		in->radio.ops->rx_start(in->radio.user); /* not ours: keep listening */
-		return in->deadline;
-	}
-	in->t4 = in->radio.ops->rx_timestamp(in->radio.user);
+	if (len < 0 || proto_uwb_answer_decode(&answer, frame, (size_t)len) < 0)
+		return twr_initiator_keep_listening(in); /* not ours */
+	in->answered = true;
+	in->answer = (struct tdma_claim){.slot_count = answer.slot_count, .phase_us = answer.phase_us};
+	if (in->radio.ops->rx_timestamp(in->radio.user, &in->t4) < 0)
+		return twr_initiator_finish(in, UWBLOC_ERR_RADIO, 0);
 	struct proto_uwb_final final = {.hdr = twr_initiator_header(in)};
 	len = proto_uwb_final_encode(&final, frame, sizeof frame);
 	if (len < 0)
@@ -99,6 +114,7 @@ static uwbloc_time_us twr_initiator_on_answer(struct twr_initiator *in)
 	if (in->radio.ops->tx_start(in->radio.user, frame, (size_t)len, RADIO_TX_RX_AFTER) < 0)
 		return twr_initiator_finish(in, UWBLOC_ERR_RADIO, 0);
 	in->state = TWR_INIT_FINAL_SENDING;
+	in->deadline = now + in->cfg.reply_timeout_us; /* each wait has its own timeout, this one too */
 	return in->deadline;
 }
 
@@ -107,10 +123,8 @@ static uwbloc_time_us twr_initiator_on_report(struct twr_initiator *in)
 	uint8_t frame[PROTO_UWB_REPORT_SIZE + 1];
 	int len = twr_initiator_read(in, PROTO_UWB_TYPE_REPORT, frame, sizeof frame);
 	struct proto_uwb_report report;
-	if (len < 0 || proto_uwb_report_decode(&report, frame, (size_t)len) < 0) {
-		in->radio.ops->rx_start(in->radio.user);
-		return in->deadline;
-	}
+	if (len < 0 || proto_uwb_report_decode(&report, frame, (size_t)len) < 0)
+		return twr_initiator_keep_listening(in);
 	struct twr_intervals iv = {
 		.round1 = twr_interval(in->t4, in->t1),
 		.reply1 = report.treply1 & UWB_TS_MASK,
@@ -127,6 +141,12 @@ static uwbloc_time_us twr_initiator_on_report(struct twr_initiator *in)
 	return twr_initiator_finish(in, UWBLOC_OK, mm > 0 ? mm : 1);
 }
 
+void twr_initiator_abort(struct twr_initiator *in)
+{
+	if (in != NULL && in->state != TWR_INIT_IDLE && in->state != TWR_INIT_DONE)
+		(void)twr_initiator_finish(in, UWBLOC_ERR_TIMEOUT, 0);
+}
+
 uwbloc_time_us twr_initiator_on_event(struct twr_initiator *in, enum radio_event ev, uwbloc_time_us now)
 {
 	if (in == NULL)
@@ -139,25 +159,27 @@ uwbloc_time_us twr_initiator_on_event(struct twr_initiator *in, enum radio_event
 	switch (ev) {
 	case RADIO_EVENT_PACKET_SENT:
 		if (in->state == TWR_INIT_PING_SENDING) {
-			in->t1 = in->radio.ops->tx_timestamp(in->radio.user);
+			if (in->radio.ops->tx_timestamp(in->radio.user, &in->t1) < 0)
+				return twr_initiator_finish(in, UWBLOC_ERR_RADIO, 0);
 			in->state = TWR_INIT_WAIT_ANSWER;
 			in->deadline = now + in->cfg.reply_timeout_us;
 		} else if (in->state == TWR_INIT_FINAL_SENDING) {
-			in->t5 = in->radio.ops->tx_timestamp(in->radio.user);
+			if (in->radio.ops->tx_timestamp(in->radio.user, &in->t5) < 0)
+				return twr_initiator_finish(in, UWBLOC_ERR_RADIO, 0);
 			in->state = TWR_INIT_WAIT_REPORT;
 			in->deadline = now + in->cfg.reply_timeout_us;
 		}
 		return in->deadline;
 	case RADIO_EVENT_PACKET_RECEIVED:
 		if (in->state == TWR_INIT_WAIT_ANSWER)
-			return twr_initiator_on_answer(in);
+			return twr_initiator_on_answer(in, now);
 		if (in->state == TWR_INIT_WAIT_REPORT)
 			return twr_initiator_on_report(in);
 		return in->deadline;
 	case RADIO_EVENT_RX_TIMEOUT:
 	case RADIO_EVENT_RX_FAILED:
 		if (in->state == TWR_INIT_WAIT_ANSWER || in->state == TWR_INIT_WAIT_REPORT)
-			in->radio.ops->rx_start(in->radio.user);
+			return twr_initiator_keep_listening(in);
 		return in->deadline;
 	case RADIO_EVENT_INIT:
 	case RADIO_EVENT_TIMEOUT:

@@ -4,7 +4,7 @@ pipeline: the host's own work per poll (decode the replies, localize, judge anch
   attitude, build the pose), timed on a tape of reply bytes recorded from a simulated flight,
   so the link and the Crazyflie cost nothing. Reported as the share of one core at the 15 ms
   poll (target < 1 %) and against the seed's method on the same tape.
-decode: the hot path's packet decode against construct's plain (uncompiled) parser.
+decode: the hot path's packet decode against the bare compiled construct parse it is built on.
 link: app-channel round trips per second through real cflib over UDP to the simulated
   Crazyflie, against the 133/s that 66 poses/s with two polls each need.
 simulation: simulated seconds per wall second of the default scenario with the C core in
@@ -16,24 +16,15 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
+from typing import Literal
 from dataclasses import dataclass
 
+from uwbloc.link.clock import SteppedClock
 from uwbloc.link.transport import Clock, Transport
 from uwbloc.pipeline.runner import HostPipeline
 from uwbloc.scenario import Scenario, load_scenario
 from uwbloc.sim.arena import Arena
 from uwbloc.sim.link import SimTransport
-
-
-class _TapeClock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def now(self) -> float:
-        return self.t
-
-    def sleep_until(self, t: float) -> None:
-        self.t = max(self.t, t)
 
 
 class _Recording(Transport):
@@ -67,11 +58,16 @@ class TapeTransport(Transport):
     def __init__(self, tape: list[tuple[bytes, bytes | None, float]]) -> None:
         self.tape = tape
         self._i = 0
-        self._clock = _TapeClock()
+        self._clock = SteppedClock()
 
     @property
     def clock(self) -> Clock:
         return self._clock
+
+    @property
+    def exhausted(self) -> bool:
+        """Every recorded reply has been played."""
+        return self._i >= len(self.tape)
 
     def open(self) -> None:
         self._i = 0
@@ -80,7 +76,7 @@ class TapeTransport(Transport):
         pass
 
     def request(self, packet: bytes, timeout_s: float, accept: Callable[[bytes], bool] | None = None) -> bytes | None:
-        if self._i >= len(self.tape):
+        if self.exhausted:
             return None
         _, reply, t = self.tape[self._i]
         self._i += 1
@@ -109,13 +105,15 @@ def record_tape(sc: Scenario, seconds: float) -> list[tuple[bytes, bytes | None,
     return rec.tape
 
 
-def bench_pipeline(sc: Scenario, tape: list[tuple[bytes, bytes | None, float]], method: str) -> PipelineBench:
+def bench_pipeline(sc: Scenario, tape: list[tuple[bytes, bytes | None, float]],
+                   method: Literal["ekf", "solver", "seed"]) -> PipelineBench:
     host = dataclasses.replace(sc.host, localizer=dataclasses.replace(sc.host.localizer, method=method))
-    pipeline = HostPipeline(TapeTransport(tape), sc.anchors, host)
+    transport = TapeTransport(tape)
+    pipeline = HostPipeline(transport, sc.anchors, host)
     pipeline.start()
     polls = 0
     t0 = time.process_time()
-    while pipeline.transport._i < len(tape):  # type: ignore[attr-defined]
+    while not transport.exhausted:
         pipeline.step()
         polls += 1
     cpu = time.process_time() - t0
@@ -144,8 +142,8 @@ def run(print_fn: Callable[[str], None] = print, seconds: float = 10.0) -> dict:
              f"15 ms ({ekf.fixes_per_s:.0f} fixes/s); seed method on the same tape {seed.us_per_poll:.0f} us "
              f"(ekf / seed {ekf.us_per_poll / seed.us_per_poll:.2f})")
     dec = bench_decode()
-    print_fn(f"decode: AppDistances.decode {dec['decode_us']:.1f} us, plain construct parse {dec['plain_construct_us']:.1f} us "
-             f"({dec['speedup']:.1f}x faster)")
+    print_fn(f"decode: AppDistances.decode {dec['decode_us']:.1f} us, the compiled construct parse alone "
+             f"{dec['compiled_construct_us']:.1f} us (decode / parse {dec['decode_over_parse']:.2f})")
     from uwbloc.sim.crtp_bench import REQUIRED_ROUND_TRIPS_PER_S, bench_udp_link
 
     udp = bench_udp_link(min(2.0, seconds))
@@ -160,16 +158,18 @@ def run(print_fn: Callable[[str], None] = print, seconds: float = 10.0) -> dict:
             "sim_speed_x": full, "sim_speed_arena_only_x": bare}
 
 
-def bench_decode(repeats: int = 5, number: int = 2000) -> dict:
-    """AppDistances.decode (construct's compiled parser plus the dataclass) against parsing the
-    same bytes with the plain, uncompiled construct Struct, in the same run."""
+def bench_decode(repeats: int = 5, number: int = 2000) -> dict[str, float]:
+    """AppDistances.decode (the frame checks, construct's compiled parser, the spec's value checks
+    and the dataclass) against the bare compiled construct parse of the same bytes, in the same
+    run: what the checks and the typed result cost on top of the fastest construct parser."""
     import timeit
 
-    from uwbloc.protocol import AppDistances, DistanceEntry, generated
+    from uwbloc.protocol import AppDistances, DistanceEntry, DistFlag, generated
 
     data = AppDistances(seq=7, page=0, anchor_total=6, newest_age_ms=3,
-                        entries=tuple(DistanceEntry(4000 + i, 0x03, i) for i in range(6))).encode()
-    plain = generated._CS_APP_DISTANCES.defersubcon
+                        entries=tuple(DistanceEntry(4000 + i, DistFlag.VALID | DistFlag.FRESH, i)
+                                      for i in range(6))).encode()
+    compiled = generated._CS_APP_DISTANCES  # Struct(...).compile(), what decode() parses with
     ours = min(timeit.repeat(lambda: AppDistances.decode(data), number=number, repeat=repeats)) / number
-    base = min(timeit.repeat(lambda: plain.parse(data), number=number, repeat=repeats)) / number
-    return {"decode_us": ours * 1e6, "plain_construct_us": base * 1e6, "speedup": base / ours}
+    base = min(timeit.repeat(lambda: compiled.parse(data), number=number, repeat=repeats)) / number
+    return {"decode_us": ours * 1e6, "compiled_construct_us": base * 1e6, "decode_over_parse": ours / base}

@@ -4,19 +4,23 @@ from __future__ import annotations
 import argparse
 import copy
 import dataclasses
-import json
 import sys
 import time
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uwbloc.anchors import load_anchors
-from uwbloc.estimate.config import describe
-from uwbloc.scenario import SHIPPED, Scenario, default_text, parse_scenario, read_scenario_mapping, set_key, shipped_name
+from uwbloc.configfile import ConfigError
+from uwbloc.estimate.status import StatusEvent
+from uwbloc.fileio import write_json
+from uwbloc.host_settings import describe_host, load_host_config, read_host_section
+from uwbloc.pipeline.slots import check_slots
 
-from .config_file import load_host_config, read_host_section
+from .bias_note import announce
 from .errors import UserError
-from uwbloc.sim.session import SimSession
+from .progress import Progress, print_event
+
+if TYPE_CHECKING:
+    from uwbloc.scenario import Scenario
 
 
 def add_parser(sub: Any) -> None:
@@ -27,22 +31,29 @@ def add_parser(sub: Any) -> None:
                                    "realistic room (6 anchors in 6 x 6 x 3 m, radios with the errors of real "
                                    "DW1000s, the host on anchors from `uwbloc calibrate --sim`, a 30 s figure-8 at "
                                    "1 m); --scenario ideal: the ideal world for maths checks.")
-    p.add_argument("--scenario", metavar="FILE", help="scenario YAML, or a shipped one by name: default, ideal "
-                                                      "(see --print-scenario)")
+    p.add_argument("--scenario", metavar="FILE", help="scenario YAML (see --print-scenario), or a shipped one by "
+                                                      "name: default, ideal (no radio errors, the true anchors), "
+                                                      "classroom (four Crazyflies in time slots)")
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
     p.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
     p.add_argument("--seeds", metavar="LIST", help="fly once per seed (e.g. 1-10 or 1,3,5) and print one line each "
                                                    "and their worst and mean")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="change one scenario key (YAML value), e.g. --set radio.outlier_prob=0.3; repeatable")
+    p.add_argument("--slots", type=int, metavar="M", help="TWR time slots for every Crazyflie's host (overrides "
+                                                          "host.slots; 0: none, the Crazyflies range at will)")
+    p.add_argument("--alone", action="store_true", help="with `tags:`: also fly each Crazyflie with the room to "
+                                                        "itself, without slots, and report its accuracy against that")
     p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
     p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
     p.add_argument("--anchors", metavar="FILE", help="anchors file the host uses (e.g. from `uwbloc calibrate`); "
                                                      "the simulated anchors stay where the scenario puts them")
-    p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section), replacing the scenario's")
+    p.add_argument("--config", metavar="FILE",
+                   help="host settings (YAML with a `host:` section), replacing the scenario's")
     p.add_argument("--print-scenario", action="store_true",
                    help="print the default scenario (or the shipped one --scenario names) and exit")
-    p.add_argument("--print-host-config", action="store_true", help="print every host (localizer) key with its default")
+    p.add_argument("--print-host-config", action="store_true",
+                   help="print every key of the `host:` section with its default")
     p.add_argument("--serve-udp", type=int, metavar="PORT",
                    help="serve the simulated Crazyflie over CRTP/UDP on 127.0.0.1:PORT in real time (for "
                         "`uwbloc run --uri udp://127.0.0.1:PORT` or any cflib client) until --duration or Ctrl-C")
@@ -61,17 +72,23 @@ def apply_overrides(sc: Scenario, duration: float | None, seed: int | None) -> S
     return sc
 
 
-def write_json(metrics: dict[str, Any], target: str | None) -> None:
-    if target is None:
-        return
-    text = json.dumps(metrics, indent=2, default=float)
-    if target == "-":
-        print(text)
-        return
+def with_slots(sc: Scenario, slots: int) -> Scenario:
+    """--slots M for every Crazyflie's host (the recording's scenario says so too)."""
     try:
-        Path(target).write_text(text + "\n")
-    except OSError as e:
-        raise UserError(f"cannot write {target}: {e.strerror or e}") from None
+        check_slots(slots, None, "--")
+        for name, slot in sc.slots.items():
+            check_slots(slots, slot, f"--slots {slots}: the scenario's tag {name}: ")
+    except ConfigError as e:
+        raise UserError(str(e)) from None
+    host = dict(sc.mapping.get("host") or {}) | {"slots": slots}
+    return dataclasses.replace(sc, host=dataclasses.replace(sc.host, slot_count=slots),
+                               mapping={**sc.mapping, "host": host})
+
+
+def _named_events(name: str) -> Any:
+    def show(ev: StatusEvent) -> None:
+        print(f"t={ev.t:7.2f} s  {name}: {ev.message}", file=sys.stderr)
+    return show
 
 
 def serve_udp(sc: Scenario, port: int, duration: float | None, quiet: bool) -> int:
@@ -115,26 +132,34 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_seeds(sc: Scenario, seeds: list[int], args: argparse.Namespace) -> int:
-    """One flight per seed: a line each, then the worst and the mean of the figures."""
+    """One flight per seed: a line each (one per Crazyflie with `tags:`), then the worst and the
+    mean of the figures."""
+    from uwbloc.sim_session import SimSession
+
     host_anchors = load_anchors(args.anchors) if args.anchors else None
-    rows = []
+    bias = announce(host_anchors, args.anchors) if host_anchors is not None else None
+    rows, scored = [], []
     for seed in seeds:
         run_sc = dataclasses.replace(sc, arena=dataclasses.replace(sc.arena, seed=seed))
-        m = SimSession(run_sc, quiet=True, host_anchors=host_anchors).run()
+        m = SimSession(run_sc, host_anchors=host_anchors).run() | {"range_bias": bias}
         rows.append(m)
-        print(seed_line(seed, m), flush=True)
-    print(seeds_summary(rows))
-    write_json({"seeds": seeds, "runs": rows}, args.json)
+        per_tag = m["tags"].items() if sc.multi else [("", m)]
+        for name, tm in per_tag:
+            scored.append(tm)
+            print(seed_line(seed, tm, name), flush=True)
+    print(seeds_summary(scored))
+    write_json(args.json, {"seeds": seeds, "runs": rows})
     return 0
 
 
-def seed_line(seed: int, m: dict[str, Any]) -> str:
+def seed_line(seed: int, m: dict[str, Any], tag: str = "") -> str:
+    label = f"seed {seed:3d}{' ' + tag if tag else ''}"
     if "rmse_m" not in m:
-        return f"seed {seed:3d}: no pose scored ({m.get('poses', 0)} poses)"
+        return f"{label}: no pose scored ({m.get('poses', 0)} poses)"
     ok, r = m["ok"], m["rmse_m"]
     cov = "-" if m.get("coverage_95") is None else f"{m['coverage_95']:.3f}"
     worst_ok = "-" if ok["max_m"] is None else f"{ok['max_m'] * 100:.1f}"
-    return (f"seed {seed:3d}: rmse 3d {r['3d'] * 100:5.1f} cm (z {r['z'] * 100:4.1f})  p95 {m['p95_m'] * 100:5.1f}  "
+    return (f"{label}: rmse 3d {r['3d'] * 100:5.1f} cm (z {r['z'] * 100:4.1f})  p95 {m['p95_m'] * 100:5.1f}  "
             f"coverage_95 {cov}  ok {ok['poses']}/{m['poses']}, worst ok {worst_ok} cm, {ok['over_limit']} ok beyond "
             f"{ok['limit_m'] * 100:.0f} cm")
 
@@ -153,6 +178,11 @@ def seeds_summary(rows: list[dict[str, Any]]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    # The simulator is imported here, not at the top: `uwbloc run` on hardware builds this
+    # parser too and must not load it.
+    from uwbloc.scenario import SHIPPED, default_text, parse_scenario, read_scenario_mapping, set_key, shipped_name
+    from uwbloc.sim_session import SimSession, compare_alone
+
     if args.print_scenario:
         name = shipped_name(args.scenario)
         if name is None:
@@ -160,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(default_text(name))
         return 0
     if args.print_host_config:
-        sys.stdout.write(describe())
+        sys.stdout.write(describe_host())
         return 0
     data, source = read_scenario_mapping(args.scenario)
     if args.set:
@@ -178,16 +208,35 @@ def run(args: argparse.Namespace) -> int:
         # The recording's meta.json keeps the settings the run used (uwbloc tune starts there).
         sc = dataclasses.replace(sc, host=load_host_config(args.config),
                                  mapping={**sc.mapping, "host": read_host_section(args.config)})
+    if args.slots is not None:
+        sc = with_slots(sc, args.slots)
+    if args.alone and not sc.multi:
+        raise UserError("--alone compares the Crazyflies of a scenario with `tags:`; this one flies one")
     if args.serve_udp is not None:
         return serve_udp(sc, args.serve_udp, args.duration, args.quiet)
     host_anchors = load_anchors(args.anchors) if args.anchors else None
-    session = SimSession(sc, out=args.out, quiet=args.quiet, host_anchors=host_anchors)
-    metrics = session.run()
-    print(session.summary(metrics))
-    write_json(metrics, args.json)
-    if args.out and not args.no_plots:  # the figures of the recording, next to it (uwbloc plot)
-        from uwbloc.plots import load_recording
+    bias = announce(host_anchors, args.anchors) if host_anchors is not None else None
+    session = SimSession(sc, out=args.out, host_anchors=host_anchors)
+    progress = None
+    if not args.quiet:
+        setup = session.setup_report
+        if setup["anchors"] == "calibrate":
+            print(f"set-up: anchors self-localized (uwbloc calibrate --sim), {setup['anchor_rms_m'] * 100:.1f} cm "
+                  f"RMS from the room's truth; {setup['delays']}", file=sys.stderr)
+        for r in session.runs:
+            r.pipeline.on_event(_named_events(r.name) if sc.multi else print_event)
+        bar = Progress("sim", sc.duration_s)
 
-        from .plot_cmd import write_plots
-        write_plots(load_recording(args.out), args.out, listing=False, quiet=args.quiet)
+        def progress(done_s: float, total_s: float) -> None:
+            bar.update(done_s, f"{done_s / max(bar.elapsed, 1e-9):.0f}x real time")
+    metrics = session.run(progress) | {"range_bias": bias}
+    if progress is not None:
+        bar.done()
+    if args.alone:
+        compare_alone(sc, metrics)
+    print(session.summary(metrics))
+    write_json(args.json, metrics)
+    if args.out and not args.no_plots:  # the figures of the recording, next to it (uwbloc plot)
+        from .plot_cmd import plot_recording
+        plot_recording(args.out, args.out, listing=False, quiet=args.quiet)
     return 0

@@ -6,6 +6,8 @@
 
 duration_s: 30.0
 seed: 1                       # same seed, same run, bit for bit
+hardware_seed: null           # the devices (clocks, antenna delays and patterns); null: drawn from `seed`.
+                              # Set it to fly the same hardware under several seeds (a calibration, then a flight)
 
 # Anchor positions in metres: the same mapping as an anchors file (cfclient's format).
 # A 6 x 6 x 3 m room: four anchors on low stands in the corners, two on the ceiling. Anchors
@@ -18,6 +20,10 @@ anchors:
   4: {x: 6.0, y: 6.0, z: 0.2}
   5: {x: 2.0, y: 3.0, z: 2.9}
   6: {x: 4.0, y: 3.0, z: 2.9}
+
+# Several Crazyflies: `tags:`, a list of {name, address, trajectory, start_s, slot, start_position_m
+# (its take-off pad)}, each with its own deck (its own radio errors), link and host pipeline (`uwbloc sim --scenario classroom` flies four; docs/multi-tag.md).
+# Without it, one Crazyflie flies `trajectory`.
 
 # Ground truth the simulated Crazyflie flies, at a constant path speed.
 trajectory:
@@ -43,9 +49,11 @@ radio:
   noise_tail_dof: 4.0         # Student t jitter (heavier tails than a Gaussian); 0 = Gaussian
   outlier_prob: 0.0           # i.i.d. outliers (the ideal scenario's NLOS); here NLOS is `nlos:`
   outlier_bias_m: 0.5
+  coherence_s: 0.003          # how long one outlier draw holds for a link
   loss_prob: 0.05             # each frame is lost with this probability (4 frames per ranging)
   corrupt_prob: 0.0           # each frame gets a bit error (FCS fails) with this probability
   clock_drift_ppm: 10.0       # every crystal is off by a uniform draw in +-this
+  antenna_delay_ticks: 16436  # nominal TX and RX antenna delay of a DW1000 at 64 MHz PRF
   antenna_delay_spread_ticks: 0.0   # Gaussian spread of TX/RX delays (ticks), on top of antenna_delays
   antenna_delays:             # each node's share of every range it takes part in, uniform in [lo, hi]
     anchor_bias_m: [-0.22, 0.08]
@@ -83,11 +91,11 @@ crazyflie:
     drift_threshold_dps: 60.0 # yaw drifts while turning faster than this
     drift_gain: 0.02          # degrees of drift per degree turned beyond the threshold
   firmware:                   # the deck's tag engine and distance table
-    reply_timeout_us: 1000
-    ranging_gap_us: 300
-    threshold_mm: 0           # onboard eq. 5.2 delta-d; 0 = off (the host corrects instead)
+    # reply_timeout_us, ranging_gap_us and stale_us default to the deck's own values, the
+    # engine-parameter table of protocol/uwbloc.yaml (TAG_*); set them here only to experiment.
+    threshold_mm: 0           # onboard eq. 5.2 delta-d; 0 = off (the host corrects instead);
+                              # host.onboard_threshold_mm / onboard_rho_permille replace these at start
     rho_permille: 1000
-    stale_us: 300000
 
 # The set-up before the flight, as in a real room: the anchors self-localize through the base
 # station (`uwbloc calibrate --sim` on this arena) and the host flies on the result.
@@ -104,6 +112,8 @@ setup:
 host:
   poll_period_ms: 15.0
   request_timeout_ms: 5.0
+  slots: null                 # TWR time slots of the room (docs/multi-tag.md); null keeps the deck's
+  slot: null                  # this Crazyflie's slot; null: its radio address's last byte modulo slots
   start_position_m: [2.0, 3.0, 0.0]
   start_hold_s: 0.9
   attitude:

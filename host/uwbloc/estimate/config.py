@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Literal, Mapping
+from collections.abc import Mapping
+from typing import Any, Literal
 
-from ..anchors import MAX_ANCHORS
+from ..anchors import anchor_id_problem
+from .tdoa_config import TdoaConfig
 
 
 from ..configfile import ConfigError  # noqa: E402  (one error type for every settings file)
@@ -28,9 +30,7 @@ from ..configfile import to_plain as _to_plain  # noqa: E402
 
 
 def _anchor_id(v: int | None) -> str | None:
-    if v is None or 1 <= v <= MAX_ANCHORS:
-        return None
-    return f"anchor id must be in 1-{MAX_ANCHORS}"
+    return None if v is None else anchor_id_problem(v)
 
 
 # --- the sections ---------------------------------------------------------------------------
@@ -43,7 +43,8 @@ class CorrectionConfig:
     enabled: bool | Literal["auto"] = _opt(
         "auto", "true | false | auto (on for method seed; solver and ekf reject outliers statistically)"
     )
-    threshold_m: float = _opt(0.15, "delta-d: a reading that moved more than this since the previous one is limited", _gt(0))
+    threshold_m: float = _opt(0.15, "delta-d: a reading that moved more than this since the previous one is limited",
+                              _gt(0))
     rho: float = _opt(0.3, "rho: share of the jump kept, d = d_prev + rho (d - d_prev)", _between(0, 1))
 
 
@@ -61,7 +62,8 @@ class SolverConfig:
 
     residual: Literal["auto", "range", "squared"] = _opt(
         "auto",
-        "range: d - |p - a| (maximum likelihood, better conditioned) | squared: d^2 - |p - a|^2 (seed eq. 2.2) | auto: squared for method seed, else range",
+        "range: d - |p - a| (maximum likelihood, better conditioned) | squared: d^2 - |p - a|^2 (seed eq. 2.2) | auto: "
+        "squared for method seed, else range",
     )
     loss: Literal["auto", "linear", "huber", "cauchy"] = _opt(
         "auto", "robust loss by iteratively reweighted least squares; auto: linear for method seed, else huber"
@@ -69,12 +71,14 @@ class SolverConfig:
     loss_scale_m: float = _opt(0.1, "residual beyond which the robust loss down-weights a range", _gt(0))
     init: Literal["auto", "linear", "seed", "centroid"] = _opt(
         "auto",
-        "start without a prior fix: linear (closed form from differences of squared ranges, else the centroid) | seed (start_m) | centroid | auto: seed for method seed, else linear",
+        "start without a prior fix: linear (closed form from differences of squared ranges, else the centroid) | seed "
+        "(start_m) | centroid | auto: seed for method seed, else linear",
     )
     start_m: tuple[float, float, float] = _opt((5.0, 5.0, 5.0), "start for init: seed (the seed's [5, 5, 5])")
     warm_start: bool = _opt(True, "start from the previous fix when there is one")
     estimate_offset: bool = _opt(False, "solve a common range offset as a 4th unknown (uncalibrated antenna delays)")
-    max_iterations: int = _opt(20, "Gauss-Newton iterations per fix (robust losses converge linearly: allow some)", _between(1, 100))
+    max_iterations: int = _opt(20, "Gauss-Newton iterations per fix (robust losses converge linearly: allow some)",
+                               _between(1, 100))
     tolerance_m: float = _opt(1.0e-4, "converged when a step moves the position less than this", _gt(0))
     max_condition: float = _opt(1.0e6, "condition number of J^T J above which the fix is 'degenerate'", _gt(1))
 
@@ -87,7 +91,8 @@ class ZFixConfig:
     anchor: int | None = _opt(None, "anchor id to use (required when enabled)", _anchor_id)
     side: Literal["below", "above"] = _opt("below", "the tag flies below or above that anchor")
     tolerance_m: float = _opt(
-        0.1, "if d_a is shorter than the horizontal distance by up to this, z = z_a; beyond, keep the solver's z", _ge(0)
+        0.1, "if d_a is shorter than the horizontal distance by up to this, z = z_a; beyond, keep the solver's z",
+        _ge(0),
     )
 
 
@@ -96,7 +101,8 @@ class PositionFilterConfig:
     """Seed eq. 2.18 position Kalman filter on the solver's output (methods seed, solver)."""
 
     model: Literal["auto", "none", "static", "cv"] = _opt(
-        "auto", "none | static (seed: x_k+1 = x_k) | cv (constant velocity) | auto: static for method seed, cv for solver"
+        "auto",
+        "none | static (seed: x_k+1 = x_k) | cv (constant velocity) | auto: static for method seed, cv for solver",
     )
     w: float = _opt(2.0e-3, "static: process noise Q' = w' I, m^2 per poll", _gt(0))
     v: float = _opt(1.0e-3, "measurement noise R' = v' I, m^2 (variance of one fix)", _gt(0))
@@ -112,34 +118,48 @@ class EkfConfig:
         4.0, "cv: white-acceleration spectral density (m^2/s^3); ca: white-jerk density (m^2/s^5)", _gt(0)
     )
     estimate_offset: bool = _opt(
-        True, "estimate a common range offset (uncalibrated antenna delays; costs nothing measurable when there is none)"
+        True,
+        "estimate a common range offset (uncalibrated antenna delays; costs nothing measurable when there is none)",
     )
     offset_init_std_m: float = _opt(0.3, "prior std of the common offset", _gt(0))
     offset_walk: float = _opt(1.0e-4, "random walk of the offset, m^2/s", _ge(0))
     anchor_bias_std_m: float = _opt(
-        0.1, "prior std of each anchor's own constant range bias (its antenna delay, its pattern where it is seen from, "
-             "an anchor off its surveyed place); 0: none", _between(0, 1))
+        0.1, "prior std of each anchor's own constant range bias (its antenna delay, its pattern where it is seen "
+             "from, an anchor off its surveyed place), left after a calibrated range_bias model; 0: none",
+        _between(0, 1))
     anchor_bias_drift_std_m: float = _opt(
         0.04, "std of the part of each anchor's bias that changes as the flight changes the directions; 0: none",
         _between(0, 1))
     anchor_bias_drift_tau_s: float = _opt(5.0, "time constant of that part (Gauss-Markov), s", _gt(0))
     gate_sigma: float = _opt(4.0, "reject a range this many standard deviations longer than predicted (NLOS)", _gt(0))
-    gate_short_sigma: float = _opt(4.0, "reject a range this many standard deviations shorter than predicted", _gt(0))
-    huber_k: float = _opt(2.5, "M-estimator: beyond this many sigmas a range's variance grows as |z| / k; 0: off", _ge(0))
+    gate_short_sigma: float = _opt(4.0, "reject a range this many standard deviations shorter than predicted",
+                                   _gt(0))
+    huber_k: float = _opt(2.5, "M-estimator: beyond this many sigmas a range's variance grows as |z| / k; 0: off",
+                          _ge(0))
     bias_gate_sigma: float = _opt(
-        2.0, "a range this many standard deviations off teaches no bias (a sudden change is likelier NLOS); 0: off", _ge(0))
+        2.0, "a range this many standard deviations off teaches no bias (a sudden change is likelier NLOS); 0: off",
+        _ge(0))
     adapt_noise: bool = _opt(True, "learn the range noise from the data (never below range_std_m)")
-    noise_adapt_rate: float = _opt(0.01, "weight of one reading in the learnt noise (an exponential average)", _between(0, 1, lo_open=True))
+    noise_adapt_rate: float = _opt(0.01, "weight of one reading in the learnt noise (an exponential average)",
+                                   _between(0, 1, lo_open=True))
     max_noise_scale: float = _opt(
-        3.0, "the learnt noise is at most this many times range_std_m (beyond, poses are 'degraded' by their NIS)", _ge(1))
-    suspect_rate: float = _opt(0.1, "weight of one reading in an anchor's running mean innovation", _between(0, 1, lo_open=True))
-    suspect_min_m: float = _opt(0.1, "an anchor whose mean innovation exceeds this (and 4 of its std) is suspect: NLOS, a changed bias, a moved anchor", _gt(0))
+        3.0, "the learnt noise is at most this many times range_std_m (beyond, poses are 'degraded' by their NIS)",
+        _ge(1))
+    suspect_rate: float = _opt(0.1, "weight of one reading in an anchor's running mean innovation",
+                               _between(0, 1, lo_open=True))
+    suspect_min_m: float = _opt(
+        0.1, "an anchor whose mean innovation exceeds this (and 4 of its std) is suspect: NLOS, a changed bias, "
+             "a moved anchor", _gt(0))
     suspect_inflation: float = _opt(1000.0, "a suspect anchor's readings count this many times less", _ge(1))
-    drop_corrected: bool = _opt(True, "ignore readings the firmware limited by eq. 5.2 (they carry a jump of unknown size)")
+    drop_corrected: bool = _opt(True, "ignore readings the firmware limited by eq. 5.2 (they carry a jump of unknown "
+                                      "size)")
     init_velocity_std: float = _opt(1.0, "prior velocity std when a track starts, m/s", _gt(0))
-    max_position_std_m: float = _opt(0.5, "position std beyond which the status is 'uncertain' and the track restarts", _gt(0))
-    reinit_after_s: float = _opt(0.5, "restart the track from a fresh fix after this long with every range rejected", _gt(0))
-    diverged_after_polls: int = _opt(8, "restart the track after this many polls in a row rejecting most readings", _ge(1))
+    max_position_std_m: float = _opt(0.5, "position std beyond which the status is 'uncertain' and the track restarts",
+                                     _gt(0))
+    reinit_after_s: float = _opt(0.5, "restart the track from a fresh fix after this long with every range rejected",
+                                 _gt(0))
+    diverged_after_polls: int = _opt(8, "restart the track after this many polls in a row rejecting most readings",
+                                     _ge(1))
 
 
 @dataclass(frozen=True)
@@ -148,13 +168,17 @@ class MonitorConfig:
 
     dead_after_s: float = _opt(0.5, "no successful ranging for this long: the anchor is reported dead", _gt(0))
     window_s: float = _opt(2.0, "sliding window for failure share and bias", _gt(0))
-    failure_share: float = _opt(0.5, "share of failed rangings in the window that is reported", _between(0, 1, lo_open=True))
+    failure_share: float = _opt(0.5, "share of failed rangings in the window that is reported",
+                                _between(0, 1, lo_open=True))
     min_attempts: int = _opt(10, "attempts in the window before the failure share is judged", _ge(1))
     bias_m: float = _opt(0.2, "mean residual (measured - estimated range) that is reported", _gt(0))
-    bias_hold_s: float = _opt(0.3, "ekf: how long the estimator must hold an anchor suspect before it is judged", _ge(0))
-    bias_step_m: float = _opt(0.12, "ekf: an anchor whose learnt bias moves by more than this within bias_window_s is reported", _gt(0))
+    bias_hold_s: float = _opt(0.3, "ekf: how long the estimator must hold an anchor suspect before it is judged",
+                              _ge(0))
+    bias_step_m: float = _opt(
+        0.12, "ekf: an anchor whose learnt bias moves by more than this within bias_window_s is reported", _gt(0))
     bias_window_s: float = _opt(1.5, "ekf: see bias_step_m", _gt(0))
-    own_bias_m: float = _opt(0.35, "ekf: an anchor whose learnt bias (beyond the common offset) exceeds this is reported", _gt(0))
+    own_bias_m: float = _opt(
+        0.35, "ekf: an anchor whose learnt bias (beyond the common offset) exceeds this is reported", _gt(0))
     min_residuals: int = _opt(20, "residuals in the window before the bias is judged", _ge(1))
     max_range_m: float = _opt(30.0, "a reading beyond this is implausible", _gt(0))
 
@@ -180,7 +204,8 @@ class LocalizerConfig:
     degraded_std_m: float = _opt(
         0.15, "a pose whose position std (sqrt of the covariance's trace) exceeds this is 'degraded', not 'ok'", _gt(0))
     degraded_nis: float = _opt(
-        3.0, "a pose whose recent ranges disagree with it is 'degraded': the mean squared normalized innovation of the ranges shorter than predicted (NLOS cannot reach them; 1 when consistent) above this", _gt(1))
+        3.0, "a pose whose recent ranges disagree with it is 'degraded': the mean squared normalized innovation of "
+             "the ranges shorter than predicted (NLOS cannot reach them; 1 when consistent) above this", _gt(1))
     ok_min_anchors: int = _opt(
         5, "a pose is 'ok' only with this many anchors trusted and used in the last 0.1 s: one more than a 3D fix "
            "with its offset needs, so that a wrong one shows (fewer anchors in the room: all of them)", _ge(1))
@@ -191,7 +216,8 @@ class LocalizerConfig:
     start_hold_s: float = _opt(0.0, "how long it sits there after the first poll (s)", _ge(0))
     start_position_std_m: float = _opt(0.03, "how well the pad's position is known (m)", _gt(0))
     anchor_range_std_m: dict[int, float] = _opt({}, "per-anchor std overriding range_std_m, {id: metres}")
-    anchor_offsets_m: dict[int, float] = _opt({}, "calibrated per-anchor range offsets {id: metres}, subtracted from readings")
+    anchor_offsets_m: dict[int, float] = _opt({}, "calibrated per-anchor range offsets {id: metres}, subtracted from "
+                                                  "readings")
     correction: CorrectionConfig = _sub(CorrectionConfig, "eq. 5.2 threshold correction")
     distance_filter: DistanceFilterConfig = _sub(DistanceFilterConfig, "eq. 2.16-2.17 distance filter (seed)")
     solver: SolverConfig = _sub(SolverConfig, "Gauss-Newton solver")
@@ -199,16 +225,18 @@ class LocalizerConfig:
     position_filter: PositionFilterConfig = _sub(PositionFilterConfig, "position filter (seed, solver)")
     ekf: EkfConfig = _sub(EkfConfig, "range EKF (ekf)")
     monitor: MonitorConfig = _sub(MonitorConfig, "anchor status analysis")
+    tdoa: TdoaConfig = _sub(TdoaConfig, "TDoA localizer (replay --tdoa)")
 
     @classmethod
-    def from_mapping(cls, d: Mapping[str, Any] | None, where: str = "host") -> "LocalizerConfig":
-        cfg = _parse_dataclass(cls, {} if d is None else d, where)
+    def from_mapping(cls, d: Mapping[str, Any] | None, where: str = "host") -> LocalizerConfig:
+        cfg: LocalizerConfig = _parse_dataclass(cls, {} if d is None else d, where)
         cfg._cross_check(where)
         return cfg
 
     def to_mapping(self) -> dict[str, Any]:
         """Plain mapping that `from_mapping` accepts (round trip)."""
-        return _to_plain(self)
+        plain: dict[str, Any] = _to_plain(self)
+        return plain
 
     def correction_on(self) -> bool:
         """Whether the host applies eq. 5.2 (where the firmware did not)."""
@@ -237,10 +265,12 @@ class LocalizerConfig:
     def _cross_check(self, where: str) -> None:
         if self.zfix.enabled and self.zfix.anchor is None:
             raise ConfigError(f"{where}.zfix.anchor: required when zfix.enabled is true")
-        for key, table in (("anchor_range_std_m", self.anchor_range_std_m), ("anchor_offsets_m", self.anchor_offsets_m)):
+        for key, table in (("anchor_range_std_m", self.anchor_range_std_m),
+                           ("anchor_offsets_m", self.anchor_offsets_m)):
             for a, v in table.items():
-                if not 1 <= a <= MAX_ANCHORS:
-                    raise ConfigError(f"{where}.{key}.{a}: anchor id must be in 1-{MAX_ANCHORS}")
+                problem = anchor_id_problem(a)
+                if problem is not None:
+                    raise ConfigError(f"{where}.{key}.{a}: {problem}")
                 if key == "anchor_range_std_m" and not v > 0:
                     raise ConfigError(f"{where}.{key}.{a}: must be > 0")
                 if key == "anchor_offsets_m" and abs(v) > 5.0:
@@ -268,13 +298,14 @@ def _yaml_scalar(v: Any) -> str:
     return str(v)
 
 
-def describe(cls: type = LocalizerConfig, root: str = "host") -> str:
-    """Commented YAML of every key with its default; parses back with `from_mapping`."""
+def describe(*classes: type, root: str = "host") -> str:
+    """Commented YAML of every key of the settings classes (default: LocalizerConfig) with its
+    default, as one `root:` section; parses back with `from_mapping`."""
     lines = [f"{root}:"]
 
-    def walk(c: type, indent: str, obj: Any) -> None:
+    def walk(c: type, indent: str, obj: Any, top: bool) -> None:
         doc = (c.__doc__ or "").strip().splitlines()
-        if doc and c is not LocalizerConfig:
+        if doc and not top:
             lines.append(f"{indent}# {doc[0]}")
         rows = []
         for f in dataclasses.fields(c):
@@ -286,7 +317,8 @@ def describe(cls: type = LocalizerConfig, root: str = "host") -> str:
             val = getattr(obj, f.name)
             if f.init and dataclasses.is_dataclass(val):
                 lines.append(f"{indent}{f.name}:")
-                walk(type(val), indent + "  ", val)
+                walk(type(val), indent + "  ", val, False)
 
-    walk(cls, "  ", cls())
+    for cls in classes or (LocalizerConfig,):
+        walk(cls, "  ", cls(), True)
     return "\n".join(lines) + "\n"

@@ -1,4 +1,4 @@
-"""Cramer-Rao bound of a range fix and GDOP (Kay, Fundamentals of SSP I; FIELD_NOTES).
+"""Cramer-Rao bound of a range fix and GDOP (Kay, Fundamentals of Statistical Signal Processing I).
 
 For independent ranges of std sigma_i, any unbiased estimator from ONE snapshot (one reading
 per anchor) has Cov(p) >= (H^T W H)^-1 with rows of H the unit vectors anchor -> tag and W =
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +26,8 @@ def _h(anchors: AnchorSet | np.ndarray, p: np.ndarray, offset: bool, solve_z: bo
         h = h[:, :2]
     if offset:
         h = np.c_[h, np.ones(len(h))]
-    return h
+    rows: np.ndarray = h
+    return rows
 
 
 def crlb_covariance(anchors: AnchorSet | np.ndarray, p: np.ndarray, sigma: float | np.ndarray,
@@ -60,7 +62,7 @@ class CrlbResult:
     gdop_max: float
     sigma: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "rmse_m": {"x": self.rmse_x, "y": self.rmse_y, "z": self.rmse_z, "3d": self.rmse_3d},
             "gdop_mean": self.gdop_mean,
@@ -75,12 +77,12 @@ def crlb_rmse(anchors: AnchorSet, path: np.ndarray, sigma: float | Callable[[np.
     """sqrt(mean over the path of trace(Cov)) and per-axis figures, for range std `sigma` (m,
     or a function of the anchors' distances giving each range's std)."""
     path = np.asarray(path, dtype=float).reshape(-1, 3)
-    diag, gd = [], []
+    rows, gd = [], []
     for p in path:
         s = sigma(np.linalg.norm(anchors.positions - p, axis=1)) if callable(sigma) else sigma
-        diag.append(np.diag(crlb_covariance(anchors, p, s, offset))[:3])
+        rows.append(np.diag(crlb_covariance(anchors, p, s, offset))[:3])
         gd.append(gdop(anchors, p, offset))
-    diag = np.array(diag)
+    diag = np.array(rows)
     g = np.array(gd)
     if callable(sigma):
         sigma = float(np.sqrt(np.mean([np.mean(np.square(sigma(np.linalg.norm(anchors.positions - p, axis=1))))

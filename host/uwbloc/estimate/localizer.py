@@ -4,8 +4,9 @@ Methods (LocalizerConfig.method):
   seed    eq. 5.2 -> distance KF (eq. 2.16-2.17) -> Gauss-Newton, squared form, warm start
           -> optional z from one anchor (seed 4.4) -> position KF (eq. 2.18)
   solver  robust Gauss-Newton fix from the latest readings -> optional z fix -> position filter
-  ekf     tightly coupled range EKF (ekf.py), started and restarted from a solver fix (default:
-          lowest error on the synthetic flights in tests/estimate, see the report there)
+  ekf     tightly coupled range EKF (ekf.py), started and restarted from a solver fix (the
+          default: the lowest error of the three on the synthetic flights of bench/synthetic.py,
+          tests/estimate/test_est_localizer.py)
 
 Usage:
     loc = Localizer(LocalizerConfig.from_mapping(cfg["host"]), load_anchors(path))
@@ -18,11 +19,15 @@ import dataclasses
 import itertools
 import math
 from collections import deque
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from ..anchors import AnchorSet, check_geometry, flat_dimension
-from .config import ConfigError, LocalizerConfig
+from ..configfile import ConfigError
+from ..range_bias import RangeBiasModel
+from .config import LocalizerConfig
 from .correction import ThresholdCorrection
 from .distance_filter import DistanceFilter
 from .ekf import RangeEkf
@@ -46,6 +51,21 @@ _FAR = "far"                # _robust_fix: every agreeing fix is far from the tr
 _TRUSTED_WITHIN_S = 0.1     # an anchor counts for ok_min_anchors if it had a trusted reading this recently
 _BIAS_STD_EVERY_S = 0.05    # the learnt biases' stds are refreshed this often (they change slowly)
 _PAD_AGREE_M = 0.5          # the first fix must be this close to the take-off pad to start there
+
+
+#: A trace's filtered ranges: values, or the function that computes them if a trace is read.
+Filtered = np.ndarray | list[float] | Callable[[], np.ndarray]
+
+
+def debias(model: RangeBiasModel, batch: RangeBatch, tag_position: np.ndarray | None) -> RangeBatch:
+    """The batch with every reading's predicted bias subtracted, seen from `tag_position` (the
+    previous estimate: the angles change little in one poll; None: constant terms only). A value
+    of 0 (no reading) stays 0; one the correction would make non-positive becomes NaN (unusable)."""
+    d = np.asarray(batch.distances_m, dtype=float)
+    corrected = d - model.bias_m(batch.anchor_ids, tag_position)
+    corrected[corrected <= 0] = np.nan
+    corrected[d <= 0] = 0.0
+    return RangeBatch(batch.t, batch.anchor_ids, corrected, batch.flags, batch.measured_t, batch.onboard_correction)
 
 
 class _BatchMap:
@@ -91,7 +111,7 @@ class Localizer:
         )
         self.ekf = RangeEkf(anchors.positions, cfg) if cfg.method == "ekf" else None
         self._correct = cfg.correction_on()
-        self._maps: dict[tuple[int, ...], _BatchMap] = {}
+        self._maps: dict[bytes | tuple[int, ...], _BatchMap] = {}
         self._last_fix: np.ndarray | None = None
         self._z = cfg.fixed_z_m if not cfg.solve_z else None  # current z for the xy-only solve
         self._last_output: PositionEstimate | None = None
@@ -107,7 +127,7 @@ class Localizer:
         self._sus = [False] * len(anchors)  # ekf: the suspects after the last update
         self._bias_std_t, self._bias_std = -math.inf, np.zeros(len(anchors))
         self._first_buf: deque[tuple[float, int, float]] = deque()  # ekf: readings for the first fix
-        self._trace: tuple | None = None
+        self._trace: tuple[Any, ...] | None = None
         self.last_solver_result: SolverResult | None = None
 
     def reset(self) -> None:
@@ -131,7 +151,8 @@ class Localizer:
             rows = []
             for a in key_ids:
                 if a not in self.anchors:
-                    raise BatchError(f"batch names anchor {a}, which is not in the anchors file {list(self.anchors.ids)}")
+                    raise BatchError(f"batch names anchor {a}, which is not in the anchors file "
+                                     f"{list(self.anchors.ids)}")
                 rows.append(self.anchors.index(a))
             if len(set(key_ids)) != len(key_ids):
                 raise BatchError(f"batch names an anchor twice: {list(key_ids)}")
@@ -150,6 +171,9 @@ class Localizer:
                 f"batch arrays differ in length: {n} ids, {len(batch.distances_m)} distances, "
                 f"{len(batch.flags)} flags, {len(batch.measured_t)} times"
             )
+        if self.anchors.range_bias is not None:  # calibrated bias, seen from the last estimate (range_bias.py)
+            last = self._last_output
+            batch = debias(self.anchors.range_bias, batch, None if last is None else last.position)
         bm = self._map(batch.anchor_ids)
         if self.config.method == "ekf":
             est = self._update_ekf(batch, bm)
@@ -172,9 +196,10 @@ class Localizer:
 
     def _predicted_ranges(self, position: np.ndarray, bm: _BatchMap, offset: float | None) -> np.ndarray:
         diff = position - self.anchors.positions[bm.rows]
-        return np.sqrt(np.einsum("ij,ij->i", diff, diff)) + (offset or 0.0)
+        ranges: np.ndarray = np.sqrt(np.einsum("ij,ij->i", diff, diff)) + (offset or 0.0)
+        return ranges
 
-    def _lazy_ranges(self, position: np.ndarray, bm: _BatchMap, offset: float | None):  # noqa: ANN202
+    def _lazy_ranges(self, position: np.ndarray, bm: _BatchMap, offset: float | None) -> Callable[[], np.ndarray]:
         return lambda: self._predicted_ranges(position, bm, offset)
 
     # -- method ekf --------------------------------------------------------------------
@@ -197,6 +222,7 @@ class Localizer:
         drop_corr = CORRECTED if cfg.ekf.drop_corrected else 0
         offsets, rows = bm.offsets_l, bm.rows_l
         d = [math.nan] * n
+        raw_d = [math.nan] * n  # before eq. 5.2, for the trace
         fresh = [False] * n
         usable: list[int] = []  # positions in the batch
         timely: list[int] = []  # valid and recent, fresh or held: for (re)starting a track
@@ -205,6 +231,7 @@ class Localizer:
             f = flags[j]
             if not (f & VALID) or not (0.0 < r < max_r):  # also rejects NaN
                 continue
+            raw_d[j] = r - offsets[j]
             dj = (corr[j] if corr is not None else r) - offsets[j]
             d[j] = dj
             if t - mts[j] <= max_age:
@@ -222,12 +249,13 @@ class Localizer:
             self._t_first = t
         on_pad = self._pad() is not None and t - self._t_first < cfg.start_hold_s
         restart = not ekf.initialized
-        if ekf.initialized and ekf.position_std(t) > cfg.ekf.max_position_std_m and len(timely) >= self.solver.min_anchors(False):
+        if ekf.initialized and ekf.position_std(t) > cfg.ekf.max_position_std_m \
+                and len(timely) >= self.solver.min_anchors(False):
             # Lost (e.g. after an outage): a fresh fix is safer than linearizing metres away.
             started = self._start_track(batch, bm, d, timely, mts, t_out, fresh)
             if started is not None:
                 est, filtered = started
-                self._trace = (t, batch.anchor_ids, d, d if corr is None else corr, filtered, fresh)
+                self._trace = (t, batch.anchor_ids, raw_d, d, filtered, fresh)
                 return est
         if ekf.initialized:
             if usable:
@@ -242,22 +270,24 @@ class Localizer:
                     if a_ and not sus[rows[j]]:
                         trusted_at[rows[j]] = t
                 self._judge_consistency(len(usable))
-            if on_pad:
-                ekf.hold(self._pad(), cfg.start_position_std_m, t)  # type: ignore[arg-type]
+            pad = self._pad()
+            if on_pad and pad is not None:
+                ekf.hold(pad, cfg.start_position_std_m, t)
             restart = not on_pad and (t - ekf.last_accept_t > cfg.ekf.reinit_after_s
-                       or (not usable and ekf.position_std(t) > cfg.ekf.max_position_std_m)
-                       or ekf.rejecting >= cfg.ekf.diverged_after_polls or ekf.short_streak >= cfg.ekf.diverged_after_polls
-                       or self._short_polls >= _SHORT_RESTART_POLLS)
+                                      or (not usable and ekf.position_std(t) > cfg.ekf.max_position_std_m)
+                                      or ekf.rejecting >= cfg.ekf.diverged_after_polls
+                                      or ekf.short_streak >= cfg.ekf.diverged_after_polls
+                                      or self._short_polls >= _SHORT_RESTART_POLLS)
             # (Many anchors suspect for reading long is NLOS, not a wrong state: the track coasts on
             # the others, its poses degraded; a fresh fix then would take blocked readings in.)
         if restart:
             started = self._start_track(batch, bm, d, timely, mts, t_out, fresh)
             if started is not None:
                 est, filtered = started
-                self._trace = (t, batch.anchor_ids, d, d if corr is None else corr, filtered, fresh)
+                self._trace = (t, batch.anchor_ids, raw_d, d, filtered, fresh)
                 return est
         if not ekf.initialized:
-            self._trace = (t, batch.anchor_ids, d, d, [math.nan] * n, fresh)
+            self._trace = (t, batch.anchor_ids, raw_d, d, [math.nan] * n, fresh)
             return None
         pos, vel, cov = ekf.predict(t_out)
         std = math.sqrt(max(sum(cov.diagonal().tolist()), 0.0))
@@ -269,13 +299,13 @@ class Localizer:
             self._settling -= 1
             status = INIT  # a new track proves itself over a few polls before it is 'ok'
         elif (std > cfg.degraded_std_m or self._nis > cfg.degraded_nis or self._short_share > _SHORT_SHARE_LIMIT
-              or sum(1 for ta in self._trusted_at if t - ta <= _TRUSTED_WITHIN_S) < min(cfg.ok_min_anchors, len(self.anchors))):
+              or sum(1 for ta in self._trusted_at if t - ta <= _TRUSTED_WITHIN_S)
+              < min(cfg.ok_min_anchors, len(self.anchors))):
             status = DEGRADED
         else:
             status = OK
         extra = ekf.predicted_biases()[bm.rows] if ekf.offset or ekf.nb else None
-        self._trace = (t, batch.anchor_ids, d, d if corr is None else corr,
-                       self._lazy_ekf_ranges(pos, bm, extra), fresh)
+        self._trace = (t, batch.anchor_ids, raw_d, d, self._lazy_ekf_ranges(pos, bm, extra), fresh)
         sus = self._sus
         if t - self._bias_std_t >= _BIAS_STD_EVERY_S:  # for the monitor, which looks every 0.1 s
             self._bias_std_t, self._bias_std = t, ekf.bias_stds()
@@ -299,9 +329,11 @@ class Localizer:
         ekf = self.ekf
         if ekf is None or not (ekf.offset or ekf.nb):
             return None
-        return ekf.predicted_biases()[bm.rows]
+        bias: np.ndarray = ekf.predicted_biases()[bm.rows]
+        return bias
 
-    def _lazy_ekf_ranges(self, position: np.ndarray, bm: _BatchMap, extra: np.ndarray | None = None):  # noqa: ANN202
+    def _lazy_ekf_ranges(self, position: np.ndarray, bm: _BatchMap,
+                         extra: np.ndarray | None = None) -> Callable[[], np.ndarray]:
         """The ranges the estimate predicts (with the biases it adds), computed when asked."""
         ekf = self.ekf
         assert ekf is not None
@@ -318,7 +350,8 @@ class Localizer:
         full_f[bm.rows] = np.where(valid, flags, 0)
         return np.where(valid, self.correction.apply(full_d, full_f, onboard)[bm.rows], raw)
 
-    def _start_track(self, batch, bm, d, cand, mts, t_out, fresh):  # noqa: ANN001, ANN202
+    def _start_track(self, batch: RangeBatch, bm: _BatchMap, d: list[float], cand: list[int], mts: list[float],
+                     t_out: float, fresh: list[bool]) -> tuple[PositionEstimate, Filtered] | None:
         """Fix from the latest readings; start the EKF on success. Returns (estimate,
         filtered) to report, or None to carry on with the old track (if any).
 
@@ -494,14 +527,15 @@ class Localizer:
         slide into the mirror image of the room through the anchors' planes)."""
         ekf = self.ekf
         assert ekf is not None
+        start_l = None if start is None else np.asarray(start, dtype=float).tolist()
         if not first:
-            return self.solver.solve(rows, values, sig, start, estimate_offset=False), False
+            return self.solver.solve(rows, values, sig, start_l, estimate_offset=False), False
         best: tuple[float, SolverResult, bool] | None = None
         prior_var = self.config.ekf.offset_init_std_m ** 2
         offsets = (True, False) if ekf.offset and len(rows) >= self.solver.min_anchors(True) + 1 else (False,)
-        centre = self.anchors.positions.mean(axis=0)
+        centre = self.anchors.positions.mean(axis=0).tolist()
         for with_offset in offsets:
-            for s0 in (start, centre):
+            for s0 in (start_l, centre):
                 res = self.solver.solve(rows, values, sig, s0, estimate_offset=with_offset)
                 if res.status != OK:
                     continue
@@ -510,7 +544,7 @@ class Localizer:
                 if best is None or cost < best[0]:
                     best = (cost, res, with_offset)
         if best is None:
-            return self.solver.solve(rows, values, sig, start, estimate_offset=False), False
+            return self.solver.solve(rows, values, sig, start_l, estimate_offset=False), False
         return best[1], best[2]
 
     def _fix_covariance(self, res: SolverResult, rows: list[int], sig: list[float],
@@ -559,7 +593,8 @@ class Localizer:
         self._trace = (batch.t, batch.anchor_ids, d, dc, filtered, fresh)
         return est
 
-    def _update_fix(self, batch, bm, flags, d, valid, fresh, age):  # noqa: ANN001, ANN202
+    def _update_fix(self, batch: RangeBatch, bm: _BatchMap, flags: np.ndarray, d: np.ndarray, valid: np.ndarray,
+                    fresh: np.ndarray, age: np.ndarray) -> tuple[PositionEstimate | None, Filtered]:
         cfg = self.config
         n = len(d)
         seed = cfg.method == "seed"
@@ -576,7 +611,7 @@ class Localizer:
             cand = valid & (age <= cfg.max_age_s)
             values = d
         k = np.flatnonzero(cand)
-        start = self._last_fix if (cfg.solver.warm_start and self._last_fix is not None) else None
+        start = self._last_fix.tolist() if (cfg.solver.warm_start and self._last_fix is not None) else None
         if self._xy_only:
             self.solver.fixed_z = self._z if self._z is not None else self._initial_z()
         res = self.solver.solve(bm.rows[k].tolist(), values[k].tolist(), bm.sigma[k].tolist(), start)
@@ -615,15 +650,18 @@ class Localizer:
         offset = res.offset_m if self.solver.config.estimate_offset else None
         if filtered is None:
             filtered = self._lazy_ranges(np.asarray(out, dtype=float), bm, offset)
-        return PositionEstimate(t_out, np.asarray(out, dtype=float), vel, cov, used, residuals, status, offset), filtered
+        return PositionEstimate(t_out, np.asarray(out, dtype=float), vel, cov, used, residuals, status,
+                                offset), filtered
 
     def _initial_z(self) -> float:
         """Start height for the xy-only solve: 1 m on the configured side of the zfix anchor."""
+        assert self.config.zfix.anchor is not None  # checked in __init__
         za = float(self.anchors.position(self.config.zfix.anchor)[2])
         return za - 1.0 if self.config.zfix.side == "below" else za + 1.0
 
     def _zfix(self, fix: np.ndarray, values: np.ndarray, bm: _BatchMap) -> float:
         zc = self.config.zfix
+        assert zc.anchor is not None  # checked in __init__
         anchor = self.anchors.position(zc.anchor)
         where = np.flatnonzero(bm.rows == self.anchors.index(zc.anchor))
         if not where.size or not np.isfinite(values[where[0]]):

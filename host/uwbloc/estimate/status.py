@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,21 +46,21 @@ class StatusEvent:
 class _AnchorState:
     last_ok: float | None = None
     active: set[str] = field(default_factory=set)
-    polls: deque = field(default_factory=deque)  # (t, successes, failures)
-    residuals: deque = field(default_factory=deque)  # (t, residual)
+    polls: deque[tuple[float, int, int]] = field(default_factory=deque)  # (t, successes, failures)
+    residuals: deque[tuple[float, float]] = field(default_factory=deque)  # (t, residual)
     ok_n: int = 0  # running sums over the window, so a poll costs O(1)
     fail_n: int = 0
     res_sum: float = 0.0
     suspect_since: float | None = None  # ekf: since when the estimator holds it suspect
     sus_sum: float = 0.0                # residuals meanwhile
     sus_n: int = 0
-    biases: deque = field(default_factory=deque)  # ekf: (t, its learnt bias) over bias_window_s
+    biases: deque[tuple[float, float]] = field(default_factory=deque)  # ekf: (t, learnt bias), bias_window_s
     bias_spread: float = 0.0                      # ekf: max - min of those
     last_learnt: float = 0.0                      # ekf: the latest of them
 
 
 class AnchorMonitor:
-    def __init__(self, anchor_ids, config: MonitorConfig | None = None) -> None:  # noqa: ANN001
+    def __init__(self, anchor_ids: Iterable[int], config: MonitorConfig | None = None) -> None:
         self.config = config or MonitorConfig()
         self.ids = tuple(int(a) for a in anchor_ids)
         self.state = {a: _AnchorState() for a in self.ids}
@@ -105,18 +106,20 @@ class AnchorMonitor:
                 if IMPLAUSIBLE not in st.active:
                     st.active.add(IMPLAUSIBLE)
                     events.append(StatusEvent(t, a, IMPLAUSIBLE,
-                                              f"anchor {a}: implausible reading {d:g} m (expected 0-{cfg.max_range_m:g} m)"))
+                                              f"anchor {a}: implausible reading {d:g} m (expected "
+                                              f"0-{cfg.max_range_m:g} m)"))
                 fresh = False  # not a successful ranging
             elif fresh and IMPLAUSIBLE in st.active:
                 st.active.discard(IMPLAUSIBLE)
-                events.append(StatusEvent(t, a, RECOVERED, f"anchor {a}: readings plausible again (recovered)", IMPLAUSIBLE))
+                events.append(StatusEvent(t, a, RECOVERED, f"anchor {a}: readings plausible again (recovered)",
+                                          IMPLAUSIBLE))
             # dead / alive
             if fresh:
                 if DEAD in st.active:
                     st.active.discard(DEAD)
                     silent = mts[j] - (st.last_ok if st.last_ok is not None else self.t_start)
-                    events.append(StatusEvent(t, a, RECOVERED,
-                                              f"anchor {a}: ranging again after {silent:.1f} s without (recovered)", DEAD))
+                    events.append(StatusEvent(t, a, RECOVERED, f"anchor {a}: ranging again after {silent:.1f} s "
+                                              "without (recovered)", DEAD))
                     # the window's failures were the outage, already reported: start afresh
                     st.polls.clear()
                     st.ok_n = st.fail_n = 0
@@ -143,11 +146,13 @@ class AnchorMonitor:
                 if attempts >= cfg.min_attempts and share >= cfg.failure_share and DEAD not in st.active:
                     st.active.add(FAILING)
                     events.append(StatusEvent(t, a, FAILING,
-                                              f"anchor {a}: {share:.0%} of rangings failed over the last {cfg.window_s:g} s "
+                                              f"anchor {a}: {share:.0%} of rangings failed over the last "
+                                              f"{cfg.window_s:g} s "
                                               "(weak link, obstruction or interference)"))
             elif share < 0.5 * cfg.failure_share and attempts >= cfg.min_attempts:
                 st.active.discard(FAILING)
-                events.append(StatusEvent(t, a, RECOVERED, f"anchor {a}: failure share back to {share:.0%} (recovered)", FAILING))
+                events.append(StatusEvent(t, a, RECOVERED,
+                                          f"anchor {a}: failure share back to {share:.0%} (recovered)", FAILING))
             # bias against the estimate
             if sus is not None:
                 self._judge_suspect(st, a, t, bool(sus[j]), res[j] if res is not None and fresh else math.nan,
@@ -166,7 +171,8 @@ class AnchorMonitor:
                 elif BIASED in st.active and abs(mean) < 0.5 * cfg.bias_m:
                     st.active.discard(BIASED)
                     events.append(StatusEvent(t, a, RECOVERED,
-                                              f"anchor {a}: ranges agree with the fix again (mean residual {mean:+.2f} m, recovered)",
+                                              f"anchor {a}: ranges agree with the fix again (mean residual {mean:+.2f} "
+                                              f"m, recovered)",
                                               BIASED))
         return events
 
@@ -192,8 +198,9 @@ class AnchorMonitor:
                 message = (f"anchor {a}: ranges {abs(jump):.2f} m {'longer' if jump > 0 else 'shorter'} than "
                            f"{cfg.bias_window_s:g} s ago (the bias learnt for it moved; {_cause(jump)})")
             elif abs(learnt) > cfg.own_bias_m:
-                message = (f"anchor {a}: its ranges read {abs(learnt):.2f} m {'long' if learnt > 0 else 'short'} beyond "
-                           f"the others' (the bias learnt for it; {_cause(learnt)}, or an uncalibrated antenna delay)")
+                message = (f"anchor {a}: its ranges read {abs(learnt):.2f} m {'long' if learnt > 0 else 'short'} "
+                           f"beyond the others' (the bias learnt for it; {_cause(learnt)}, or an uncalibrated "
+                           "antenna delay)")
             if message is not None and BIASED not in st.active:
                 st.active.add(BIASED)
                 events.append(StatusEvent(t, a, BIASED, message))
@@ -206,8 +213,8 @@ class AnchorMonitor:
                 return  # named for a bias step that is still within the window
             if BIASED in st.active:
                 st.active.discard(BIASED)
-                events.append(StatusEvent(t, a, RECOVERED, f"anchor {a}: ranges agree with the estimate again (recovered)",
-                                          BIASED))
+                events.append(StatusEvent(t, a, RECOVERED,
+                                          f"anchor {a}: ranges agree with the estimate again (recovered)", BIASED))
             st.suspect_since, st.sus_sum, st.sus_n = None, 0.0, 0
             return
         if st.suspect_since is None:

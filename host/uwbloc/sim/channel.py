@@ -92,10 +92,18 @@ def power_bias_m(distance_m: float, rsl_at_1m_dbm: float) -> float:
 
 class ChannelModel(Protocol):
     """The parameters a channel needs (the scenario's `radio:`, medium.RadioModel)."""
-    antenna_delays: AntennaDelayModel
-    orientation: OrientationModel
-    nlos: NlosModel
-    power_bias: PowerBiasModel
+
+    @property
+    def antenna_delays(self) -> AntennaDelayModel: ...
+
+    @property
+    def orientation(self) -> OrientationModel: ...
+
+    @property
+    def nlos(self) -> NlosModel: ...
+
+    @property
+    def power_bias(self) -> PowerBiasModel: ...
 
 
 def has_errors(m: ChannelModel) -> bool:
@@ -121,7 +129,7 @@ class NodeErrors:
     bias_m: float                               # antenna-delay share of the range
     pattern: tuple[float, float, float]         # a1..a3 of f
     phase_centre: tuple[float, float, float]    # c of f, metres, in the node's frame
-    mount_yaw_deg: float                        # anchors: their frame's x axis (facing the room); the deck turns with its yaw
+    mount_yaw_deg: float    # anchors: their frame's x axis (facing the room); the deck turns with its yaw
 
     @classmethod
     def draw(cls, model: ChannelModel, seed: int, address: int, is_tag: bool, facing_deg: float = 0.0) -> NodeErrors:

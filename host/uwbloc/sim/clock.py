@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from uwbloc.protocol import TICK_HZ
+from uwbloc.protocol import TICK_HZ, TIMESTAMP_BITS
 
-WRAP = 1 << 40
+WRAP = 1 << TIMESTAMP_BITS
 
 
 @dataclass(frozen=True)
@@ -18,7 +18,3 @@ class DeviceClock:
         """Counter value at true time t (s). Float seconds resolve 1e-15 s at t = 60 s, well
         below one tick (1.565e-11 s)."""
         return int(self.offset_ticks + t * TICK_HZ * (1.0 + self.drift_ppm * 1e-6)) % WRAP
-
-    def ticks_for(self, duration_s: float) -> float:
-        """How many ticks this clock counts during `duration_s` of true time."""
-        return duration_s * TICK_HZ * (1.0 + self.drift_ppm * 1e-6)

@@ -17,8 +17,9 @@ Physics modelled (parameters in `RadioModel`, documented in docs/simulation.md):
   appended and checked with crcmod) fails and the receiver reports RX_FAILED;
 - half duplex, receivers that must be listening from the preamble on, collisions (every node
   of a room-sized arena hears every other: two frames overlapping in time destroy each other
-  at every receiver; no capture effect), and the DW1000's hardware frame filter (PAN id and
-  destination address), which drops foreign frames without waking the microcontroller;
+  at every receiver; no capture effect), and a frame filter (PAN id and destination address)
+  that spares the simulation the events of foreign frames; the firmware's own radios filter in
+  software (dw1000.h), so a tag listening for the slot schedule (`hears_all`) hears them all;
 - microcontroller latency between a radio event and the next transmission start.
 """
 from __future__ import annotations
@@ -81,7 +82,7 @@ class RadioModel:
 
 @dataclass(slots=True)
 class _OnAir:
-    src: "RadioNode"
+    src: RadioNode
     frame: bytes          # with FCS
     t_start: float
     t_end: float
@@ -101,7 +102,7 @@ class RadioNode(CRadio):
     node's `struct sim_radio` (CRadio); after every engine call the node hands a pending
     transmission to the medium."""
 
-    def __init__(self, medium: "Medium", name: str, address: int, pan_id: int, clock: DeviceClock,
+    def __init__(self, medium: Medium, name: str, address: int, pan_id: int, clock: DeviceClock,
                  position: Callable[[float], tuple[float, float, float]], tx_delay_ticks: float, rx_delay_ticks: float,
                  programmed_delay_ticks: int = 0, yaw: Callable[[float], float] | None = None) -> None:
         super().__init__()
@@ -113,6 +114,7 @@ class RadioNode(CRadio):
         self.programmed_delay = programmed_delay_ticks
         self.engine: object = None
         self.on_delivered: Callable[[], None] | None = None  # observer, after each engine call
+        self.hears_all = False   # frames for other nodes reach this one too (a listening tag)
         self.powered = True
         self.rx_on_since = 0.0
         self._timer_at: int | None = None  # µs of the pending timer event
@@ -226,6 +228,7 @@ class Medium:
         self._tblock: list[float] = []
         self.nodes: list[RadioNode] = []
         self._by_address: dict[int, list[RadioNode]] = {}
+        self._listeners: list[RadioNode] = []  # nodes that may hear frames addressed to others
         self._nlos: dict[tuple[int, int], tuple[float, float]] = {}
         self._steps: dict[int, list[tuple[float, float]]] = {}
         self.channel = Channel(model, rng) if has_errors(model) else None
@@ -238,10 +241,14 @@ class Medium:
         self._rmarker_s = model.phy.rmarker_s
         self.frames_on_air = 0
         self.collisions = 0
+        self.air_log: list[tuple[float, float]] = []  # (start, end) of every frame: the airtime use
 
-    def add(self, node: RadioNode) -> RadioNode:
+    def add(self, node: RadioNode, listens: bool = False) -> RadioNode:
+        """listens: the node may switch `hears_all` on (tags, listening for the slot schedule)."""
         self.nodes.append(node)
         self._by_address.setdefault(node.address, []).append(node)
+        if listens:
+            self._listeners.append(node)
         return node
 
     def normal(self) -> float:
@@ -306,6 +313,7 @@ class Medium:
         src.state.tx_ts = (src.clock.ticks(t_rmarker) + src.programmed_delay) % WRAP
         t_end = t_start + duration
         self.frames_on_air += 1
+        self.air_log.append((t_start, t_end))
         loop = self.loop
 
         air = _OnAir(src, on_air, t_start, t_end)
@@ -327,7 +335,10 @@ class Medium:
             # The hardware frame filter: only frames for a node wake its microcontroller, so
             # only they need a timestamp and an event.
             targets = self.nodes if dst == ADDR_BROADCAST else self._by_address.get(dst, ())
-            p_src = src.position(t_start) if targets else None
+            overhearing = [n for n in self._listeners if n.hears_all and n.address != dst]
+            if overhearing and dst != ADDR_BROADCAST:
+                targets = [*targets, *overhearing]
+            p_src = src.position(t_start)
             channel = self.channel
             outliers = self.model.outlier_prob > 0
             per_distance = self._per_distance

@@ -93,7 +93,7 @@ class SimSerialPort:
         nominal_s = 2 * self.arena.cfg.radio.antenna_delay_ticks / TICK_HZ
         out = {}
         for a, n in self.arena.anchors.items():
-            errors = self.arena.node_errors(a)
+            errors = self.arena.anchor_errors(a)
             out[a] = (n.tx_delay_s + n.rx_delay_s - nominal_s) / 2 * SPEED_OF_LIGHT_MPS \
                 + (errors.bias_m if errors is not None else 0.0)
         return out
@@ -110,7 +110,7 @@ class SimSerialPort:
             frame = self._to_host(frame)
         self._out += frame
 
-    def __enter__(self) -> "SimSerialPort":
+    def __enter__(self) -> SimSerialPort:
         self._thread.start()
         return self
 

@@ -95,9 +95,11 @@ class Trajectory:
         cfg, c = self.cfg, self._center
         th = 2 * np.pi * u
         if cfg.kind == "circle":
-            return np.stack([c[0] + cfg.radius_m * np.cos(th), c[1] + cfg.radius_m * np.sin(th), np.full_like(u, c[2])], 1)
+            return np.stack([c[0] + cfg.radius_m * np.cos(th), c[1] + cfg.radius_m * np.sin(th),
+                             np.full_like(u, c[2])], 1)
         if cfg.kind == "figure8":
-            return np.stack([c[0] + cfg.radius_m * np.sin(th), c[1] + cfg.radius_m * np.sin(th) * np.cos(th), np.full_like(u, c[2])], 1)
+            return np.stack([c[0] + cfg.radius_m * np.sin(th), c[1] + cfg.radius_m * np.sin(th) * np.cos(th),
+                             np.full_like(u, c[2])], 1)
         return _catmull_rom(np.asarray(cfg.points, dtype=float), u)
 
     def position(self, t: float) -> np.ndarray:
@@ -137,9 +139,15 @@ class Trajectory:
         return ((b[0] - a[0]) / (2 * _DT), (b[1] - a[1]) / (2 * _DT), (b[2] - a[2]) / (2 * _DT))
 
     def acceleration(self, t: float) -> tuple[float, float, float]:
+        if self._takeoff is not None:
+            if t < self.takeoff_s:
+                # straight segments at constant speed; the corners between them are instants, whose
+                # impulse a finite difference would turn into a tilt beyond 90 degrees
+                return (0.0, 0.0, 0.0)
+            t -= self.takeoff_s
         # a wider step than velocity: the arc-length table is piecewise linear
         h = 20 * _DT
-        a, b, c = self.position_tuple(t - h), self.position_tuple(t), self.position_tuple(t + h)
+        a, b, c = self._path_position(t - h), self._path_position(t), self._path_position(t + h)
         return tuple((a[i] - 2 * b[i] + c[i]) / (h * h) for i in range(3))  # type: ignore[return-value]
 
     def yaw_deg(self, t: float) -> float:
@@ -168,9 +176,9 @@ def _catmull_rom(points: np.ndarray, u: np.ndarray) -> np.ndarray:
         i = int(x)
         t = x - i
         p0, p1, p2, p3 = p[i], p[i + 1], p[i + 2], p[i + 3]
-        t01 = max(np.linalg.norm(p1 - p0) ** 0.5, 1e-6)
-        t12 = max(np.linalg.norm(p2 - p1) ** 0.5, 1e-6)
-        t23 = max(np.linalg.norm(p3 - p2) ** 0.5, 1e-6)
+        t01 = max(float(np.linalg.norm(p1 - p0)) ** 0.5, 1e-6)
+        t12 = max(float(np.linalg.norm(p2 - p1)) ** 0.5, 1e-6)
+        t23 = max(float(np.linalg.norm(p3 - p2)) ** 0.5, 1e-6)
         m1 = (p2 - p1 + t12 * ((p1 - p0) / t01 - (p2 - p0) / (t01 + t12)))
         m2 = (p2 - p1 + t12 * ((p3 - p2) / t23 - (p3 - p1) / (t12 + t23)))
         a = 2 * (p1 - p2) + m1 + m2

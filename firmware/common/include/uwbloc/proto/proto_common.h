@@ -1,5 +1,5 @@
 /* Generated from protocol/uwbloc.yaml by protocol/generate.py — do not edit. */
-/* uwbloc wire protocol version 2: constants, error codes, enums, flags,
+/* uwbloc wire protocol version 5: constants, error codes, enums, flags,
  * little-endian helpers and the structs shared by messages. */
 #ifndef UWBLOC_PROTO_COMMON_H
 #define UWBLOC_PROTO_COMMON_H
@@ -10,26 +10,63 @@
 #include <stdint.h>
 #include <string.h>
 
-#define PROTO_VERSION 2
-#define PROTO_SPEC_HASH 0x4a255a63u /* layout hash of the whole spec */
+#define PROTO_VERSION 5
+#define PROTO_SPEC_HASH 0x4390ba7fu /* layout hash of the whole spec */
 
 /* A core written against another spec version must not build against these headers. */
 #if defined(UWBLOC_CORE_EXPECTS_PROTO) && UWBLOC_CORE_EXPECTS_PROTO != PROTO_VERSION
-#error "uwbloc/proto headers are protocol version 2 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
+#error "uwbloc/proto headers are protocol version 5 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
 #endif
 
 /* Constants */
 #define PROTO_TICK_HZ 63897600000ULL /* DW1000 time base, 128 x 499.2 MHz (one tick = 15.650040 ps) */
 #define PROTO_TIMESTAMP_BITS 40 /* DW1000 timestamps wrap every 2^40 ticks (17.2074 s) */
 #define PROTO_SPEED_OF_LIGHT_MPS 299702547 /* radio propagation speed in air, Decawave's value */
-#define PROTO_MAX_ANCHORS 16 /* anchors one tag or one calibration run can handle */
+#define PROTO_MAX_ANCHORS 16 /* anchors one tag ranges, or one calibration run handles (ids are 0-255, not indices) */
 #define PROTO_DISTANCES_PER_PAGE 6 /* anchor entries in one app_distances reply */
 #define PROTO_STATS_PER_PAGE 2 /* anchor entries in one app_stats reply */
+#define PROTO_AGE_SATURATION_MS 255 /* distance_entry.age_ms saturates here (255 means this long or longer) */
 #define PROTO_PAN_ID 0xDECA /* default 802.15.4 PAN id of an uwbloc network */
+#define PROTO_ADDR_ANCHOR_BASE 0x100 /* anchor n (0-255, as the Crazyflie numbers them) is ADDR_ANCHOR_BASE + n */
+#define PROTO_ADDR_TAG_BASE 0x200 /* tag n is ADDR_TAG_BASE + n, n = the last byte of its Crazyradio address (0-255) */
+#define PROTO_ADDR_BASE_STATION 0x300 /* short address of the base station */
 #define PROTO_ADDR_BROADCAST 0xFFFF /* 802.15.4 broadcast short address */
-#define PROTO_ADDR_BASE_STATION 0xFE /* short address of the base station; anchors use their id (1-16) */
-#define PROTO_ADDR_TAG_BASE 0x100 /* tags use ADDR_TAG_BASE + n */
 #define PROTO_FRAME_CONTROL_DATA 0x8841 /* 802.15.4 data frame, PAN id compression, 16-bit dst and src */
+#define PROTO_TDOA_REMOTES 8 /* other anchors' latest packets one TDoA anchor packet reports */
+#define PROTO_TDOA_PER_PAGE 4 /* TDoA pairs in one app_tdoa reply */
+#define PROTO_TDOA_PAIRS 16 /* TDoA pairs the tag's table holds */
+#define PROTO_MAX_SLOTS 16 /* time slots one TWR room can have (slot_count 0 = no slots: free ranging) */
+#define PROTO_SLOT_AUTO 0xFF /* app_config_set.slot: the slot is the last byte of the Crazyradio address modulo slot_count */
+#define PROTO_PHASE_UNKNOWN 0xFFFFFFFFu /* a phase_us of a node that holds no slot schedule */
+
+/* Engine parameters: the one table of timeouts, gaps and tries that the firmware images,
+ * the simulator and replay all use (not part of the spec hash: no byte on a link depends
+ * on them). */
+#define PROTO_PARAM_TAG_REPLY_TIMEOUT_US 2000u /* the tag waits this long for ANSWER, and again for REPORT (an anchor replies from its main loop) */
+#define PROTO_PARAM_TAG_RANGING_GAP_US 500u /* idle time between two of the tag's rangings */
+#define PROTO_PARAM_TAG_STALE_US 500000u /* a distance-table entry without a good ranging for this long is flagged STALE */
+#define PROTO_PARAM_TAG_DEFAULT_ANCHORS 6u /* anchors 0 .. n-1 the deck ranges until the host configures it */
+#define PROTO_PARAM_ANCHOR_FINAL_TIMEOUT_US 5000u /* an anchor waits this long for the FINAL after its ANSWER (a PING of any tag preempts the wait) */
+#define PROTO_PARAM_LOCALIZE_REPLY_TIMEOUT_US 2000u /* self-localization: the initiating anchor waits this long for ANSWER and for REPORT */
+#define PROTO_PARAM_LOCALIZE_RANGING_GAP_US 0u /* self-localization: idle time between two rangings (0: back to back) */
+#define PROTO_PARAM_LOCALIZE_ACK_TIMEOUT_US 2000u /* wait for LOCALIZE_ACK before sending the token again */
+#define PROTO_PARAM_LOCALIZE_TOKEN_TRIES 5u /* LOCALIZE transmissions before an anchor is skipped */
+#define PROTO_PARAM_LOCALIZE_ATTEMPTS_PER_RANGING 3u /* a pair ends after rangings x this many attempts at most */
+#define PROTO_PARAM_LOCALIZE_TX_TIMEOUT_US 5000u /* a transmission whose PACKET_SENT never comes is taken as sent after this long */
+#define PROTO_PARAM_BASE_SILENCE_MARGIN_US 500000u /* added to the longest healthy silence before the base station gives a session up */
+#define PROTO_PARAM_RADIO_RETRY_US 1000u /* an engine whose radio refused to listen tries again after this long */
+#define PROTO_PARAM_TDMA_SLOT_US 8600u /* length of one time slot: six DS-TWR exchanges (a round of six anchors) at 6.8 Mbps with a 128-symbol preamble */
+#define PROTO_PARAM_TDMA_GUARD_US 300u /* a tag's first PING RMARKER comes no earlier than this after its slot starts (preamble, sync error) */
+#define PROTO_PARAM_TDMA_EXCHANGE_US 1300u /* budget of one exchange from the PING's RMARKER to the end of the REPORT: none starts later in its slot */
+#define PROTO_PARAM_TDMA_REPLY_TIMEOUT_US 600u /* in its slot the tag waits at most this long for ANSWER and for REPORT (a lost frame must not eat the slot) */
+#define PROTO_PARAM_TDMA_FINAL_CUTOFF_US 700u /* a tag sends no FINAL later than this before its slot ends (it gives the exchange up) */
+#define PROTO_PARAM_TDMA_TOLERANCE_US 150u /* an anchor accepts a PING this far outside its slot's window (the tags' sync error) */
+#define PROTO_PARAM_TDMA_ANCHOR_GAIN_SHIFT 3u /* an anchor moves its schedule by 1/2^this of a tag's disagreement per accepted PING */
+#define PROTO_PARAM_TDMA_ANCHOR_DISPUTES 3u /* an anchor takes the tags' word over its schedule after this many PINGs in a row it refused that their senders placed in their slots */
+#define PROTO_PARAM_TDMA_ANCHOR_HOLD_US 1000000u /* an anchor forgets its schedule after this long without an accepted slotted PING */
+#define PROTO_PARAM_TDMA_TAG_HOLD_US 500000u /* a tag whose last ANSWER is older than this listens for the schedule again */
+#define PROTO_PARAM_TDMA_TAG_LOST_RANGINGS 12u /* a tag listens for the schedule again after this many slotted rangings in a row without an ANSWER */
+#define PROTO_PARAM_TDMA_DEFAULT_SLOTS 0u /* slot count of the deck until the host sets one (0: none; the deck listens at power-on and joins a room that runs slots) */
 
 /* Error codes: every function of the core returns 0 or one of these. */
 enum uwbloc_error {
@@ -59,6 +96,7 @@ enum proto_uwb_type {
 	PROTO_UWB_TYPE_LOCALIZE_ACK = 17,
 	PROTO_UWB_TYPE_ANCHOR_RANGE = 18,
 	PROTO_UWB_TYPE_LOCALIZE_DONE = 19,
+	PROTO_UWB_TYPE_TDOA = 32,
 };
 static inline int proto_uwb_type_is_valid(int64_t v)
 {
@@ -71,6 +109,7 @@ static inline int proto_uwb_type_is_valid(int64_t v)
 	case 17:
 	case 18:
 	case 19:
+	case 32:
 		return 1;
 	default:
 		return 0;
@@ -85,6 +124,7 @@ enum proto_app_type {
 	PROTO_APP_TYPE_ATTITUDE = 0x82,
 	PROTO_APP_TYPE_STATS = 0x83,
 	PROTO_APP_TYPE_CONFIG = 0x84,
+	PROTO_APP_TYPE_TDOA = 0x85,
 	PROTO_APP_TYPE_ERROR = 0xEE,
 };
 static inline int proto_app_type_is_valid(int64_t v)
@@ -96,6 +136,7 @@ static inline int proto_app_type_is_valid(int64_t v)
 	case 130:
 	case 131:
 	case 132:
+	case 133:
 	case 238:
 		return 1;
 	default:
@@ -109,6 +150,7 @@ enum proto_poll_kind {
 	PROTO_POLL_KIND_ATTITUDE = 2,
 	PROTO_POLL_KIND_STATS = 3,
 	PROTO_POLL_KIND_CONFIG = 4,
+	PROTO_POLL_KIND_TDOA = 5,
 };
 static inline int proto_poll_kind_is_valid(int64_t v)
 {
@@ -117,6 +159,7 @@ static inline int proto_poll_kind_is_valid(int64_t v)
 	case 2:
 	case 3:
 	case 4:
+	case 5:
 		return 1;
 	default:
 		return 0;
@@ -165,13 +208,36 @@ static inline int proto_base_state_is_valid(int64_t v)
 	}
 }
 
+/* what a serial_localize_done reports */
+enum proto_localize_end {
+	PROTO_LOCALIZE_END_TURN = 0,
+	PROTO_LOCALIZE_END_COMPLETE = 1,
+	PROTO_LOCALIZE_END_GAVE_UP = 2,
+};
+static inline int proto_localize_end_is_valid(int64_t v)
+{
+	switch (v) {
+	case 0:
+	case 1:
+	case 2:
+		return 1;
+	default:
+		return 0;
+	}
+}
+
 /* status of one anchor's entry in the onboard distance table */
 #define PROTO_DIST_FLAG_VALID 0x01u /* the entry holds a distance (some ranging has succeeded) */
-#define PROTO_DIST_FLAG_FRESH 0x02u /* a ranging succeeded since the previous poll */
+#define PROTO_DIST_FLAG_FRESH 0x02u /* a ranging succeeded that no reply the host acknowledged (app_poll.seen_seq) carried yet */
 #define PROTO_DIST_FLAG_REPLACED 0x04u /* the latest ranging failed; the value is the last valid one (seed 5.3.2) */
 #define PROTO_DIST_FLAG_CORRECTED 0x08u /* the latest value was limited by the eq. 5.2 threshold correction */
 #define PROTO_DIST_FLAG_STALE 0x10u /* no successful ranging within the table's stale time */
 #define PROTO_DIST_FLAG_ALL 0x1fu
+
+/* state of a TDoA anchor, in each of its packets */
+#define PROTO_TDOA_FLAG_TX_TIME 0x01u /* tx_time is this packet's transmit time (clear in an anchor's first packets) */
+#define PROTO_TDOA_FLAG_SYNCED 0x02u /* the anchor took its slot from another anchor's packet in the last cycle */
+#define PROTO_TDOA_FLAG_ALL 0x03u
 
 /* Little-endian byte helpers: the wire format never depends on the host's endianness or
  * alignment, and floats go through memcpy (no pointer punning). */
@@ -299,7 +365,7 @@ static inline int proto_mac_header_get(struct proto_mac_header *s, const uint8_t
 struct proto_distance_entry {
 	uint16_t distance_mm; /* 0 = no value yet; saturates at 65535 */
 	uint8_t flags;
-	uint8_t age_ms; /* time since this anchor's last successful ranging, saturating at 255 */
+	uint8_t age_ms; /* time since this anchor's last successful ranging, saturating */
 };
 
 /* 0, or UWBLOC_ERR_RANGE when a field is out of its range. */
@@ -332,6 +398,96 @@ static inline int proto_distance_entry_get(struct proto_distance_entry *s, const
 	return UWBLOC_OK;
 }
 
+/* struct tdoa_remote (8 bytes): what a TDoA anchor heard of another anchor's latest packet
+ *    0   1  anchor: u8
+ *    1   1  seq: u8
+ *    2   4  rx_time: u32
+ *    6   2  distance_mm: u16
+ */
+#define PROTO_TDOA_REMOTE_SIZE 8
+struct proto_tdoa_remote {
+	uint8_t anchor; /* the other anchor's id */
+	uint8_t seq; /* sequence number of its latest packet heard */
+	uint32_t rx_time; /* receive time of that packet, low 32 bits of this anchor's clock */
+	uint16_t distance_mm; /* this anchor's filtered distance to it (0 = not measured yet) */
+};
+
+/* 0, or UWBLOC_ERR_RANGE when a field is out of its range. */
+static inline int proto_tdoa_remote_check(const struct proto_tdoa_remote *s)
+{
+	(void)s;
+	return UWBLOC_OK;
+}
+
+/* Writes 8 bytes at p (constants included); check first, see proto_tdoa_remote_check(). */
+static inline void proto_tdoa_remote_put(const struct proto_tdoa_remote *s, uint8_t *p)
+{
+	proto_put_u8(p + 0, s->anchor);
+	proto_put_u8(p + 1, s->seq);
+	proto_put_u32(p + 2, s->rx_time);
+	proto_put_u16(p + 6, s->distance_mm);
+}
+
+/* Reads 8 bytes at p: 0, or UWBLOC_ERR_RANGE for a wrong constant or a value out of
+ * range (*s is written only on success). */
+static inline int proto_tdoa_remote_get(struct proto_tdoa_remote *s, const uint8_t *p)
+{
+	struct proto_tdoa_remote t;
+	t.anchor = proto_get_u8(p + 0);
+	t.seq = proto_get_u8(p + 1);
+	t.rx_time = proto_get_u32(p + 2);
+	t.distance_mm = proto_get_u16(p + 6);
+	*s = t;
+	return UWBLOC_OK;
+}
+
+/* struct tdoa_entry (6 bytes)
+ *    0   1  anchor_a: u8
+ *    1   1  anchor_b: u8
+ *    2   2  tdoa_mm: i16
+ *    4   1  count: u8
+ *    5   1  age_ms: u8
+ */
+#define PROTO_TDOA_ENTRY_SIZE 6
+struct proto_tdoa_entry {
+	uint8_t anchor_a;
+	uint8_t anchor_b;
+	int16_t tdoa_mm; /* mean of distance to anchor_b minus distance to anchor_a, saturating */
+	uint8_t count; /* TDoA measurements in the mean (new since the previous latch), saturating */
+	uint8_t age_ms; /* age of the mean's measurement time when this page was sent, saturating */
+};
+
+/* 0, or UWBLOC_ERR_RANGE when a field is out of its range. */
+static inline int proto_tdoa_entry_check(const struct proto_tdoa_entry *s)
+{
+	(void)s;
+	return UWBLOC_OK;
+}
+
+/* Writes 6 bytes at p (constants included); check first, see proto_tdoa_entry_check(). */
+static inline void proto_tdoa_entry_put(const struct proto_tdoa_entry *s, uint8_t *p)
+{
+	proto_put_u8(p + 0, s->anchor_a);
+	proto_put_u8(p + 1, s->anchor_b);
+	proto_put_i16(p + 2, s->tdoa_mm);
+	proto_put_u8(p + 4, s->count);
+	proto_put_u8(p + 5, s->age_ms);
+}
+
+/* Reads 6 bytes at p: 0, or UWBLOC_ERR_RANGE for a wrong constant or a value out of
+ * range (*s is written only on success). */
+static inline int proto_tdoa_entry_get(struct proto_tdoa_entry *s, const uint8_t *p)
+{
+	struct proto_tdoa_entry t;
+	t.anchor_a = proto_get_u8(p + 0);
+	t.anchor_b = proto_get_u8(p + 1);
+	t.tdoa_mm = proto_get_i16(p + 2);
+	t.count = proto_get_u8(p + 4);
+	t.age_ms = proto_get_u8(p + 5);
+	*s = t;
+	return UWBLOC_OK;
+}
+
 /* struct stats_entry (13 bytes)
  *    0   1  anchor_id: u8
  *    1   4  rangings: u32
@@ -340,7 +496,7 @@ static inline int proto_distance_entry_get(struct proto_distance_entry *s, const
  */
 #define PROTO_STATS_ENTRY_SIZE 13
 struct proto_stats_entry {
-	uint8_t anchor_id; /* 0 marks an unused slot */
+	uint8_t anchor_id; /* entries past anchor_total are unused (all zero) */
 	uint32_t rangings; /* ranging attempts */
 	uint32_t failures; /* failed rangings (bad readings, replaced by the last value) */
 	uint32_t corrections; /* readings limited by the eq. 5.2 correction */
