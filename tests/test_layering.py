@@ -19,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "host" / "uwbloc"
 #: Units (top-level modules and subpackages of uwbloc) that may use the simulator: the
 #: simulator itself, what sets it up or runs it (a flight, a simulated classroom), the
 #: benchmarks, and the command line.
-SIMULATOR_SIDE = {"sim", "scenario", "sim_session", "classroom_sim", "bench", "cli", "__main__"}
+SIMULATOR_SIDE = {"sim", "scenario", "sim_setup", "sim_session", "classroom_sim", "bench", "cli", "__main__"}
 
 
 def _modules() -> dict[str, Path]:
@@ -149,7 +149,8 @@ def test_production_never_reaches_the_simulator() -> None:
                 if v not in seen:
                     seen.add(v)
                     todo.append(v)
-        assert not seen & {"sim", "scenario", "sim_session", "classroom_sim"}, f"uwbloc.{unit} reaches the simulator"
+        simulator = {"sim", "scenario", "sim_setup", "sim_session", "classroom_sim"}
+        assert not seen & simulator, f"uwbloc.{unit} reaches the simulator"
 
 
 def test_only_the_command_line_imports_the_command_line() -> None:
@@ -187,6 +188,7 @@ RUN_PATH = textwrap.dedent("""
     code = main(sys.argv[1:])
     print(json.dumps({"code": code, "sim": sorted(m for m in sys.modules
                                                   if m.split(".")[:2] in (["uwbloc", "sim"], ["uwbloc", "scenario"],
+                                                                          ["uwbloc", "sim_setup"],
                                                                           ["uwbloc", "sim_session"]))}))
 """)
 

@@ -120,7 +120,7 @@ def play(pipeline: Playable, transport: LogTransport, out: str | Path, truth: Tr
             if truth is not None:
                 tr = truth(pose.t)
                 if tr is not None:
-                    record.add(pose.t, p, pose.status, tr)
+                    record.add(pose.t, p, pose.status, tr, pose.covariance)
             if progress is not None:
                 progress(pose.t - t0, duration)
     finally:

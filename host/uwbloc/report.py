@@ -15,9 +15,14 @@ import numpy as np
 
 from uwbloc.anchors import AnchorSet
 from uwbloc.estimate.crlb import CrlbResult, crlb_rmse
+from uwbloc.estimate.ekf import RangeEkf
 from uwbloc.estimate.status import StatusEvent
 from uwbloc.metrics import ErrorStats
 from uwbloc.pipeline.stats import PipelineStats
+
+
+#: A range noise: metres, or a function of the anchors' distances giving each range's std.
+Sigma = float | Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass
@@ -27,16 +32,19 @@ class RunRecord:
     est: list[np.ndarray] = field(default_factory=list)
     truth: list[tuple[float, float, float]] = field(default_factory=list)
     status: list[str] = field(default_factory=list)
+    cov: list[np.ndarray | None] = field(default_factory=list)
 
-    def add(self, t: float, position: np.ndarray, status: str, truth: tuple[float, float, float] | None) -> None:
+    def add(self, t: float, position: np.ndarray, status: str, truth: tuple[float, float, float] | None,
+            covariance: np.ndarray | None = None) -> None:
         self.t.append(t)
         self.est.append(np.asarray(position, dtype=float))
         self.status.append(status)
+        self.cov.append(covariance)
         if truth is not None:
             self.truth.append(truth)
 
 
-def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float = 1.0,
+def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: Sigma, warmup_s: float = 1.0,
              bound_of: Callable[[np.ndarray], CrlbResult] | None = None) -> dict[str, Any]:
     """Error against truth and the bound, skipping the filter's first `warmup_s` (convergence).
     bound_of(path) gives the bound along the true path (default: the range bound for `sigma`)."""
@@ -53,6 +61,40 @@ def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float =
     out["crlb_rmse_m"] = bound.to_dict()["rmse_m"]
     out["crlb"] = bound.to_dict()
     out["scored_from_s"] = float(t[keep][0] - t[0]) if keep.any() else 0.0
+    out.update(consistency(rec, keep, est - tru))
+    return out
+
+
+CHI2_3DOF_95 = 7.814728  # 95 % quantile of chi-square with 3 degrees of freedom
+OK_LIMIT_M = 0.5         # an 'ok' pose further than this from the truth is a lie
+
+
+def consistency(rec: RunRecord, keep: np.ndarray, err: np.ndarray) -> dict[str, Any]:
+    """The reported uncertainty against the actual error: coverage_95 is the share of poses
+    whose true position lies inside their 95 % ellipsoid (e^T C^-1 e <= chi2_3(0.95));
+    nees the mean of e^T C^-1 e / 3 (1 when the covariance is right). And the 'ok' poses:
+    how many, the worst, how many further than OK_LIMIT_M from the truth."""
+    status = np.asarray(rec.status)[keep]
+    covs = [c for c, k in zip(rec.cov, keep) if k] if len(rec.cov) == len(keep) else []
+    out: dict[str, Any] = {}
+    d2 = np.full(len(err), np.nan)
+    for i, c in enumerate(covs):
+        if c is None:
+            continue
+        c = np.asarray(c, dtype=float)
+        try:
+            d2[i] = float(err[i] @ np.linalg.solve(c, err[i]))
+        except np.linalg.LinAlgError:
+            continue
+    has = np.isfinite(d2)
+    out["coverage_95"] = float(np.mean(d2[has] <= CHI2_3DOF_95)) if has.any() else None
+    out["nees"] = float(np.mean(d2[has]) / 3.0) if has.any() else None
+    ok = status == "ok"
+    e3 = np.linalg.norm(err, axis=1)
+    ok_cov = float(np.mean(d2[ok & has] <= CHI2_3DOF_95)) if (ok & has).any() else None
+    out["ok"] = {"poses": int(ok.sum()), "coverage_95": ok_cov,
+                 "max_m": float(e3[ok].max()) if ok.any() else None,
+                 "over_limit": int(np.sum(e3[ok] > OK_LIMIT_M)), "limit_m": OK_LIMIT_M}
     return out
 
 
@@ -66,10 +108,11 @@ class ScoredPipeline(Protocol):
     def events(self) -> tuple[StatusEvent, ...]: ...
 
 
-def pipeline_metrics(pipeline: ScoredPipeline, record: RunRecord, anchors: AnchorSet, sigma: float,
+def pipeline_metrics(pipeline: ScoredPipeline, record: RunRecord, anchors: AnchorSet, sigma: Sigma,
                      bound_of: Callable[[np.ndarray], CrlbResult] | None = None) -> dict[str, Any]:
     """Everything a run of a HostPipeline is scored by; accuracy only where truth was paired.
-    `anchors` are the true positions (for the bound), `sigma` the range noise."""
+    `anchors` are the true positions (for the bound), `sigma` the range noise (metres, or a
+    function of the distance)."""
     st = pipeline.stats
     m: dict[str, Any] = {"poses": st.poses, "ok_poses": st.ok_poses}
     if record.truth:
@@ -84,7 +127,32 @@ def pipeline_metrics(pipeline: ScoredPipeline, record: RunRecord, anchors: Ancho
     m["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
                    for e in pipeline.events]
     m["status"] = {s: record.status.count(s) for s in sorted(set(record.status))}
+    learnt = learnt_biases(pipeline)
+    if learnt:
+        m["anchors"] = learnt
     return m
+
+
+def learnt_biases(pipeline: object) -> dict[str, Any]:
+    """The range bias the host takes off each anchor's raw readings at the end of the run (a
+    calibrated anchor_offsets_m, plus what the estimator has learnt: the common offset and the
+    anchor's own), with the learnt part's std: never applied silently, always shown. (A
+    calibrated range_bias model from the anchors file comes off before all of these.)"""
+    localizer = getattr(pipeline, "localizer", None)
+    ekf = getattr(localizer, "ekf", None)
+    if localizer is None or not isinstance(ekf, RangeEkf) or not ekf.biases_initialized:
+        return {}  # no range EKF (another method, or TDoA), or no track yet
+    own = ekf.anchor_biases()
+    offset = ekf.offset_m or 0.0
+    offset_std = float(np.sqrt(ekf.p[ekf.kin, ekf.kin])) if ekf.offset else 0.0
+    suspects = ekf.suspects()
+    calibrated = localizer.config.anchor_offsets_m
+    out = {}
+    for i, a in enumerate(localizer.anchors.ids):
+        b, sd = (own[0][i], own[1][i]) if own is not None else (0.0, 0.0)
+        out[str(a)] = {"learnt_bias_m": float(calibrated.get(a, 0.0) + offset + b),
+                       "learnt_bias_std_m": float(np.hypot(sd, offset_std)), "suspect": bool(suspects[i])}
+    return out
 
 
 def slot_metrics(slot_count: int, slot: int) -> dict[str, Any]:
@@ -109,6 +177,11 @@ def table(m: dict[str, Any], title: str) -> str:
                      f"   p95 {_cm(m['p95_m'])} cm   max {_cm(m['max_m'])} cm")
         lines.append(f"  per-fix bound   crlb x {_cm(b['x'])}  y {_cm(b['y'])}  z {_cm(b['z'])}  3d {_cm(b['3d'])} cm"
                      f"   (rmse / bound {r['3d'] / b['3d']:.2f})")
+        if m.get("coverage_95") is not None:
+            ok = m["ok"]
+            lines.append(f"  uncertainty     coverage_95 {m['coverage_95']:.3f} (truth inside the 95 % ellipsoid)"
+                         f"  nees {m['nees']:.2f}   ok poses {ok['poses']}, worst {_cm(ok['max_m'])} cm, "
+                         f"{ok['over_limit']} beyond {ok['limit_m'] * 100:.0f} cm")
     lat, proc = m.get("latency_ms", {}), m.get("processing_ms", {})
     if lat.get("p50") is not None:
         lines.append(f"  updates         {m['update_rate_hz']:.1f} /s   latency p50 {lat['p50']:.1f} ms  "
@@ -123,12 +196,17 @@ def table(m: dict[str, Any], title: str) -> str:
     if slots.get("slot_count"):
         lines.append(f"  time slot       {slots['slot']} of {slots['slot_count']}")
     if m.get("anchors"):
-        lines.append("  anchor  success  bad readings  corrected  bias cm  std cm")
+        lines.append("  anchor  success  bad readings  corrected  bias cm  std cm  nlos %   learnt bias cm")
         for aid, a in m["anchors"].items():
             sr = a.get("success_rate")
             rate = "-" if sr is None else f"{sr * 100:.1f}%"
+            share = a.get("outlier_share")
+            learnt = "-" if a.get("learnt_bias_m") is None else \
+                f"{a['learnt_bias_m'] * 100:+6.1f} +- {a['learnt_bias_std_m'] * 100:.1f}" \
+                + (" suspect" if a.get("suspect") else "")
             lines.append(f"  {aid:>6}  {rate:>7}  {a.get('bad_readings', 0):>12}"
-                         f"  {a.get('corrected', 0):>9}  {_cm(a.get('bias_m')):>7}  {_cm(a.get('std_m')):>6}")
+                         f"  {a.get('corrected', 0):>9}  {_cm(a.get('bias_m')):>7}  {_cm(a.get('std_m')):>6}"
+                         f"  {'-' if share is None else f'{share * 100:.0f}':>6}   {learnt}")
     lines.extend(_arena_lines(m))
     for ev in m.get("events", [])[:20]:
         lines.append(f"  event  t={ev['t_s']:7.2f} s  {ev['message']}")

@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 
@@ -19,15 +19,24 @@ from uwbloc.anchors import AnchorFileError, AnchorSet, parse_anchors
 from uwbloc.configfile import ConfigError, parse_dataclass
 from uwbloc.host_settings import HostSettings, parse_host
 from uwbloc.pipeline.slots import check_slots
-from uwbloc.sim.arena import RADIO_ADDRESS_MAX, AnchorFailure, ArenaConfig, TagFirmware, TagSpec
+from uwbloc.sim.arena import RADIO_ADDRESS_MAX, AnchorChange, AnchorFailure, ArenaConfig, TagFirmware, TagSpec
 from uwbloc.sim.attitude import AttitudeModel
 from uwbloc.sim.link import LinkModel
 from uwbloc.sim.medium import RadioModel
 from uwbloc.sim.trajectory import KINDS, YAW_MODES, TrajectoryConfig
 
 TOP_KEYS = ("duration_s", "seed", "hardware_seed", "anchors", "trajectory", "tags", "radio", "link", "crazyflie",
-            "host")
+            "setup", "host")
 _TAG_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,31}$")  # a folder name in recordings
+
+
+@dataclass(frozen=True)
+class SetupConfig:
+    """The set-up before a flight (`setup:`, run by sim_setup.py): what the host flies on."""
+    anchors: Literal["calibrate", "scenario"] = "scenario"  # calibrate: `uwbloc calibrate --sim`'s anchors
+    offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # calibrate --offset (the reference anchors' height)
+    delays: Literal["auto", "per-anchor", "common", "off"] = "auto"  # calibrate --delays
+    rangings: int = 20                               # calibrate --rangings
 
 
 @dataclass(frozen=True)
@@ -39,6 +48,8 @@ class Scenario:
     source: str
     mapping: dict[str, Any]   # the scenario as read, with defaults filled in (for recordings)
     slots: dict[str, int] = dataclasses.field(default_factory=dict)  # tag name -> the registry's slot
+    setup: SetupConfig = SetupConfig()
+    pads: dict[str, tuple[float, float, float]] = dataclasses.field(default_factory=dict)  # tag name -> its pad
 
     @property
     def anchors(self) -> AnchorSet:
@@ -50,13 +61,20 @@ class Scenario:
         return bool(self.arena.tags)
 
     def host_for(self, tag: TagSpec) -> HostSettings:
-        """The host settings of one Crazyflie's pipeline: the `host:` section and its slot."""
+        """The host settings of one Crazyflie's pipeline: the `host:` section, its slot and its
+        take-off pad (`start_position_m`, when the tag's entry names one)."""
+        host = self.host
         slot = self.slots.get(tag.name)
-        return self.host if slot is None else dataclasses.replace(self.host, slot=slot)
+        if slot is not None:
+            host = dataclasses.replace(host, slot=slot)
+        pad = self.pads.get(tag.name)
+        if pad is not None:
+            host = dataclasses.replace(host, localizer=dataclasses.replace(host.localizer, start_position_m=pad))
+        return host
 
 
-# Scenarios shipped with uwbloc, by name (`uwbloc sim --scenario classroom`): data/<name>_scenario.yaml
-SHIPPED = ("default", "classroom")
+# Scenarios shipped with uwbloc, by name (`uwbloc sim --scenario ideal`): data/<name>_scenario.yaml
+SHIPPED = ("default", "ideal", "classroom")
 
 
 def default_text(name: str = "default") -> str:
@@ -68,12 +86,28 @@ def default_mapping(name: str = "default") -> dict[str, Any]:
     return yaml.safe_load(default_text(name))
 
 
-def load_scenario(path: str | Path | None) -> Scenario:
-    """The scenario in `path`, a shipped one by name (`classroom`), or the default when path is None."""
+def shipped_name(path: str | Path | None) -> str | None:
+    """The shipped scenario `path` names ("default" for None), or None for a file."""
     if path is None:
-        return parse_scenario(default_mapping(), "default scenario")
+        return "default"
     if str(path) in SHIPPED and not Path(path).exists():
-        return parse_scenario(default_mapping(str(path)), f"{path} scenario")
+        return str(path)
+    return None
+
+
+def load_scenario(path: str | Path | None) -> Scenario:
+    """The scenario in `path`, a shipped one by name (`ideal`, `classroom`), or the default when
+    path is None."""
+    data, source = read_scenario_mapping(path)
+    return parse_scenario(data, source)
+
+
+def read_scenario_mapping(path: str | Path | None) -> tuple[Any, str]:
+    """The scenario's mapping as written (not yet checked) and the name to report it by."""
+    name = shipped_name(path)
+    if name is not None:
+        return default_mapping(name), f"{name} scenario"
+    assert path is not None
     p = Path(path)
     try:
         text = p.read_text()
@@ -85,7 +119,28 @@ def load_scenario(path: str | Path | None) -> Scenario:
         mark = getattr(e, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise ConfigError(f"{p}: not valid YAML{where}") from None
-    return parse_scenario(data, str(p))
+    return data, str(p)
+
+
+def set_key(data: dict[str, Any], assignment: str) -> None:
+    """Apply `a.b.c=VALUE` (VALUE read as YAML) to a scenario mapping, in place."""
+    key, sep, text = assignment.partition("=")
+    parts = [k for k in key.strip().split(".") if k]
+    if not sep or not parts:
+        raise ConfigError(f"--set {assignment!r}: expected KEY.PATH=VALUE, e.g. radio.outlier_prob=0.3")
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        raise ConfigError(f"--set {assignment!r}: the value is not valid YAML") from None
+    node = data
+    for k in parts[:-1]:
+        child = node.get(k)
+        if child is None:
+            child = node[k] = {}
+        if not isinstance(child, dict):
+            raise ConfigError(f"--set {assignment!r}: {k} is not a section")
+        node = child
+    node[parts[-1]] = value
 
 
 def _section(d: dict[str, Any], key: str, where: str) -> dict[str, Any]:
@@ -121,6 +176,7 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
 
     radio = _section(data, "radio", source)
     failures = _failures(radio.pop("anchor_failures", None) or [], anchors, f"{source}.radio.anchor_failures")
+    changes = _changes(radio.pop("anchor_changes", None) or [], anchors, f"{source}.radio.anchor_changes")
     try:
         radio_model = parse_dataclass(RadioModel, radio, f"{source}.radio")
     except ValueError as e:  # PhyMode's own checks
@@ -145,14 +201,20 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
                           "threshold_mm in 0-65535, rho_permille in 0-1000")
 
     host = parse_host(_section(data, "host", source), f"{source}.host")
-    tags, slots = _tags(data.get("tags"), trajectory, host, duration.duration_s, f"{source}.tags")
+    tags, slots, pads = _tags(data.get("tags"), trajectory, host, duration.duration_s, f"{source}.tags")
+    setup_section = _section(data, "setup", source)
+    if setup_section.get("delays") is False:  # YAML 1.1 reads a bare `off` as false
+        setup_section["delays"] = "off"
+    setup = parse_dataclass(SetupConfig, setup_section, f"{source}.setup")
+    if not 1 <= setup.rangings <= 255:
+        raise ConfigError(f"{source}.setup.rangings: must be in 1-255")
     arena = ArenaConfig(anchors=anchors, trajectory=trajectory, tags=tags, radio=radio_model, attitude=attitude,
-                        firmware=firmware, anchor_failures=failures, seed=duration.seed,
+                        firmware=firmware, anchor_failures=failures, anchor_changes=changes, seed=duration.seed,
                         hardware_seed=duration.hardware_seed)
     filled = copy.deepcopy(data)
     filled.setdefault("duration_s", duration.duration_s)
     filled.setdefault("seed", duration.seed)
-    return Scenario(arena, link, host, duration.duration_s, source, filled, slots)
+    return Scenario(arena, link, host, duration.duration_s, source, filled, slots, setup, pads)
 
 
 @dataclass(frozen=True)
@@ -168,6 +230,7 @@ class _Tag:
     address: str = ""
     start_s: float = 0.0
     slot: int | None = None
+    start_position_m: tuple[float, float, float] | None = None
 
 
 def radio_address(value: Any, where: str) -> int:
@@ -185,15 +248,20 @@ def radio_address(value: Any, where: str) -> int:
     return n
 
 
+Pad = tuple[float, float, float]
+
+
 def _tags(items: Any, default: TrajectoryConfig, host: HostSettings, duration_s: float,
-          where: str) -> tuple[tuple[TagSpec, ...], dict[str, int]]:
-    """The `tags:` list: {name, address, trajectory, start_s, slot} per Crazyflie."""
+          where: str) -> tuple[tuple[TagSpec, ...], dict[str, int], dict[str, Pad]]:
+    """The `tags:` list: {name, address, trajectory, start_s, slot, start_position_m} per
+    Crazyflie (start_position_m: its take-off pad, the host's `start_position_m` for it)."""
     if items is None:
-        return (), {}
+        return (), {}, {}
     if not isinstance(items, list) or not items:
         raise ConfigError(f"{where}: expected a list of {{name, address, trajectory}}")
     specs: list[TagSpec] = []
     slots: dict[str, int] = {}
+    pads: dict[str, Pad] = {}
     for i, item in enumerate(items):
         at = f"{where}[{i}]"
         if not isinstance(item, dict):
@@ -226,8 +294,10 @@ def _tags(items: Any, default: TrajectoryConfig, host: HostSettings, duration_s:
         if t.slot is not None:
             check_slots(host.slot_count, t.slot, f"{at}.")
             slots[spec.name] = t.slot
+        if t.start_position_m is not None:
+            pads[spec.name] = t.start_position_m
         specs.append(spec)
-    return tuple(specs), slots
+    return tuple(specs), slots, pads
 
 
 def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> TrajectoryConfig:
@@ -239,6 +309,10 @@ def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> Trajecto
         raise ConfigError(f"{where}.speed_mps: must be in [0.05, 5] m/s")
     if t.kind in ("circle", "figure8") and t.radius_m <= 0:
         raise ConfigError(f"{where}.radius_m: must be > 0")
+    if not 0 <= t.takeoff_m <= 10 or not 0.05 <= t.takeoff_speed_mps <= 5.0:
+        raise ConfigError(f"{where}: takeoff_m must be in [0, 10] m and takeoff_speed_mps in [0.05, 5] m/s")
+    if not 0 <= t.pad_s <= 60 or not 0.05 <= t.climb_speed_mps <= 5.0:
+        raise ConfigError(f"{where}: pad_s must be in [0, 60] s and climb_speed_mps in [0.05, 5] m/s")
     if not isinstance(points, list):
         raise ConfigError(f"{where}.points: expected a list of [x, y, z]")
     pts = []
@@ -251,7 +325,7 @@ def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> Trajecto
             raise ConfigError(f"{where}.points[{i}]: {p!r} is not three finite numbers") from None
     if t.kind == "waypoints" and len(pts) < 2:
         raise ConfigError(f"{where}.points: waypoints need at least 2 points")
-    return TrajectoryConfig(t.kind, t.center, t.radius_m, t.speed_mps, tuple(pts), t.yaw, t.yaw_deg)
+    return dataclasses.replace(t, points=tuple(pts))
 
 
 @dataclass(frozen=True)
@@ -266,17 +340,42 @@ class _Failure:
     to_s: float = 1e9
 
 
-def _failures(items: Any, anchors: AnchorSet, where: str) -> tuple[AnchorFailure, ...]:
+def _anchor_items(items: Any, cls: type, anchors: AnchorSet, where: str, shape: str) -> list[tuple[str, Any]]:
+    """A list of per-anchor entries (`id` and more keys): each parsed, its anchor checked."""
     if not isinstance(items, list):
-        raise ConfigError(f"{where}: expected a list of {{id, from_s, to_s}}")
+        raise ConfigError(f"{where}: expected a list of {shape}")
     out = []
     for i, item in enumerate(items):
-        f = parse_dataclass(_Failure, item, f"{where}[{i}]")
-        if f.id not in anchors:
-            raise ConfigError(f"{where}[{i}].id: anchor {f.id} is not among the anchors")
+        entry = parse_dataclass(cls, item, f"{where}[{i}]")
+        if entry.id not in anchors:
+            raise ConfigError(f"{where}[{i}].id: anchor {entry.id} is not among the anchors")
+        out.append((f"{where}[{i}]", entry))
+    return out
+
+
+def _failures(items: Any, anchors: AnchorSet, where: str) -> tuple[AnchorFailure, ...]:
+    out = []
+    for at, f in _anchor_items(items, _Failure, anchors, where, "{id, from_s, to_s}"):
         if not 0 <= f.from_s < f.to_s:
-            raise ConfigError(f"{where}[{i}]: need 0 <= from_s < to_s")
+            raise ConfigError(f"{at}: need 0 <= from_s < to_s")
         out.append(AnchorFailure(f.id, f.from_s, f.to_s))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class _Change:
+    id: int = 0
+    at_s: float = 0.0
+    move_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    bias_m: float = 0.0
+
+
+def _changes(items: Any, anchors: AnchorSet, where: str) -> tuple[AnchorChange, ...]:
+    out = []
+    for at, c in _anchor_items(items, _Change, anchors, where, "{id, at_s, move_m: [dx, dy, dz], bias_m}"):
+        if c.at_s < 0 or max(abs(v) for v in c.move_m) > 20 or abs(c.bias_m) > 5:
+            raise ConfigError(f"{at}: need at_s >= 0, |move_m| <= 20 m, |bias_m| <= 5 m")
+        out.append(AnchorChange(c.id, c.at_s, c.move_m, c.bias_m))
     return tuple(out)
 
 
@@ -291,3 +390,24 @@ def _radio_checks(m: RadioModel, where: str) -> None:
             raise ConfigError(f"{where}.{k}: must be >= 0")
     if m.clock_drift_ppm > 100:
         raise ConfigError(f"{where}.clock_drift_ppm: must be <= 100 (a DW1000 crystal is within +-20)")
+    if m.range_noise_per_m < 0:
+        raise ConfigError(f"{where}.range_noise_per_m: must be >= 0")
+    if m.noise_tail_dof != 0 and not m.noise_tail_dof > 2:
+        raise ConfigError(f"{where}.noise_tail_dof: 0 (Gaussian) or > 2 (a Student t with a finite variance)")
+    for key, (lo, hi) in (("antenna_delays.anchor_bias_m", m.antenna_delays.anchor_bias_m),
+                          ("antenna_delays.tag_bias_m", m.antenna_delays.tag_bias_m),
+                          ("nlos.extra_m", m.nlos.extra_m)):
+        if not lo <= hi or max(abs(lo), abs(hi)) > 5:
+            raise ConfigError(f"{where}.{key}: [lo, hi] with lo <= hi, within +-5 m")
+    n = m.nlos
+    if n.extra_m[0] < 0:
+        raise ConfigError(f"{where}.nlos.extra_m: an extra path is >= 0")
+    for key, v in (("share", n.share), ("anchor_share", n.anchor_share), ("body_share", n.body_share)):
+        if not 0 <= v < 1:
+            raise ConfigError(f"{where}.nlos.{key}: must be in [0, 1)")
+    if not 0 < n.episode_s[0] <= n.episode_s[1]:
+        raise ConfigError(f"{where}.nlos.episode_s: [shortest, longest] with 0 < shortest <= longest")
+    o = m.orientation
+    if n.jitter_m < 0 or not 0 <= o.amplitude_m <= 1 or not 0 <= o.phase_centre_m <= 1:
+        raise ConfigError(f"{where}: nlos.jitter_m must be >= 0, orientation.amplitude_m and phase_centre_m "
+                          "in [0, 1] m")

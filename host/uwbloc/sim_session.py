@@ -32,6 +32,7 @@ from uwbloc.scenario import Scenario
 from uwbloc.sim.airtime import airtime_use
 from uwbloc.sim.arena import Arena, Ranging, SimCrazyflie
 from uwbloc.sim.link import SimTransport
+from uwbloc.sim_setup import host_anchors as host_anchors_from_setup
 from uwbloc.truth import TruthCache
 
 
@@ -73,7 +74,7 @@ class TagRun:
         if pose is None:
             return None
         pos, att = self.truth.at(pose.t)
-        self.record.add(pose.t, pose.position, pose.status, pos)
+        self.record.add(pose.t, pose.position, pose.status, pos, pose.covariance)
         if self.recorder is not None:
             self.recorder.row("truth.csv", (f"{pose.t * 1e3:.3f}", *(f"{x:.5f}" for x in pos),
                                             *(f"{x:.4f}" for x in att)))
@@ -87,54 +88,96 @@ class TagRun:
         except Exception:  # the deck's statistics are a bonus; the run stands without them
             pages = []
         cf = self.cf
-        sc = self.session.scenario
+        arena = self.session.arena
         good = [r for r in cf.rangings if r.distance_mm > 0]
-        by_anchor: dict[int, np.ndarray] = {}
-        if good:
-            ids = np.array([r.anchor_id for r in good])
-            tag = np.array([cf.trajectory.position_tuple(r.t) for r in good])
-            positions = dict(zip(sc.anchors.ids, sc.anchors.positions))
-            where = np.array([positions[a] for a in ids])
-            err = np.array([r.distance_mm for r in good]) / 1000 - np.linalg.norm(tag - where, axis=1)
-            by_anchor = {a: err[ids == a] for a in set(ids.tolist())}
+        channel = arena.medium.channel
+        by_anchor: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for a, node in arena.anchors.items():
+            mine = [r for r in good if r.anchor_id == a]
+            if not mine:
+                continue
+            tag = np.array([cf.trajectory.position_tuple(r.t) for r in mine])
+            where = np.array([node.position(r.t) for r in mine])  # where it truly is (it may have moved)
+            err = np.array([r.distance_mm for r in mine]) / 1000 - np.linalg.norm(tag - where, axis=1)
+            blocked = np.zeros(len(mine), dtype=bool)
+            if channel is not None:  # this Crazyflie's own link to the anchor
+                t = np.array([r.t for r in mine])
+                for t0, t1, _ in channel.episodes(cf.node.address, node.address):
+                    blocked |= (t >= t0) & (t < t1)
+            by_anchor[a] = (err, blocked)
         host_corrections = self.pipeline.stats.host_corrections
+        none = (np.zeros(0), np.zeros(0, dtype=bool))
         for page in pages:
             # entries past the configured anchors are unused (anchor id 0 is an anchor like any other)
             for e in page.entries[:max(0, page.anchor_total - page.page * STATS_PER_PAGE)]:
-                err = by_anchor.get(e.anchor_id, np.zeros(0))
-                inl = err[np.abs(err) < 0.3] if err.size else err
+                err, blocked = by_anchor.get(e.anchor_id, none)
+                # line of sight: the channel's own record; without one, readings within 0.3 m
+                if channel is not None:
+                    los = err[~blocked]
+                else:
+                    los = err[np.abs(err - np.median(err)) < 0.3] if err.size else err
                 corrected = e.corrections + host_corrections.get(e.anchor_id, 0)
+                share = float(np.mean(blocked)) if channel is not None else float(np.mean(np.abs(err) >= 0.3))
                 out[str(e.anchor_id)] = {
                     "rangings": e.rangings,
                     "bad_readings": e.failures,
                     "success_rate": 1 - e.failures / e.rangings if e.rangings else None,
                     "corrected": corrected,
-                    "bias_m": float(inl.mean()) if inl.size else None,
-                    "std_m": float(inl.std()) if inl.size else None,
-                    "outlier_share": float(np.mean(np.abs(err) >= 0.3)) if err.size else None,
+                    "bias_m": float(np.median(los)) if los.size else None,
+                    "std_m": float(1.4826 * np.median(np.abs(los - np.median(los)))) if los.size else None,
+                    "outlier_share": share if err.size else None,
                 }
         return out
 
     def metrics(self) -> dict[str, Any]:
         sc = self.session.scenario
-        m = pipeline_metrics(self.pipeline, self.record, sc.anchors, sc.arena.radio.range_noise_m or 1e-3)
+        radio = sc.arena.radio
+        m = pipeline_metrics(self.pipeline, self.record, sc.anchors,
+                             lambda d: np.maximum(np.hypot(radio.range_noise_m, radio.range_noise_per_m * d), 1e-3))
         m["slots"] = slot_metrics(self.pipeline.poller.slot_count, self.pipeline.poller.slot)
         t = self.record.t
         span = t[-1] - t[0] if len(t) > 1 else 0.0
         # Poses from a poll that brought at least one new reading (the others are predictions).
         m["fresh_update_rate_hz"] = (self.fresh_poses - 1) / span if span > 0 and self.fresh_poses > 1 else 0.0
+        learnt = m.get("anchors", {})
         m["anchors"] = self.anchor_stats()
+        for a, v in learnt.items():  # the host's own estimates beside the truth
+            m["anchors"].setdefault(a, {}).update(v)
         m["rangings"] = len(self.cf.rangings)
         m["good_rangings"] = sum(r.distance_mm > 0 for r in self.cf.rangings)
+        yaw = self.yaw_metrics()
+        if yaw is not None:
+            m["setup"] = {"yaw": yaw}
         return m
+
+    def yaw_metrics(self) -> dict[str, Any] | None:
+        """The set-up step's yaw offset against the simulator's truth (None: not measured)."""
+        ym = self.pipeline.yaw_measurement
+        if ym is None:
+            return None
+        true_offset = self.session.scenario.arena.attitude.yaw_misalignment_deg
+        error = None if ym.offset_deg is None else (ym.offset_deg - true_offset + 180) % 360 - 180
+        return {"offset_deg": ym.offset_deg, "true_offset_deg": true_offset, "track_m": ym.track_m,
+                "error_deg": error, "note": ym.note}
 
 
 class SimSession:
     def __init__(self, scenario: Scenario, out: str | Path | None = None,
                  host_anchors: AnchorSet | None = None) -> None:
-        """host_anchors: the anchor positions the host believes (default: the true ones)."""
+        """host_anchors: the anchor positions the host believes (e.g. `--anchors FILE`); default:
+        what the scenario's set-up step gives (self-localization, or the true positions), once
+        for every Crazyflie; `setup_report` says how it went, against the truth."""
+        self.setup_report: dict[str, Any] = {"anchors": "given"}
+        if host_anchors is None:
+            setup = host_anchors_from_setup(scenario.setup, scenario.arena)
+            host_anchors = setup.anchors
+            self.setup_report = setup.report
+            loc = scenario.host.localizer
+            if setup.offsets_m and not loc.anchor_offsets_m:  # as `calibrate --host-config` would give
+                loc = dataclasses.replace(loc, anchor_offsets_m=setup.offsets_m)
+                scenario = dataclasses.replace(scenario, host=dataclasses.replace(scenario.host, localizer=loc))
         self.scenario = scenario
-        self.host_anchors = host_anchors if host_anchors is not None else scenario.anchors
+        self.host_anchors = host_anchors
         if set(self.host_anchors.ids) != set(scenario.anchors.ids):
             raise ConfigError(f"the anchors file has anchors {sorted(self.host_anchors.ids)}, "
                               f"the arena {sorted(scenario.anchors.ids)}")
@@ -223,6 +266,7 @@ class SimSession:
             m["tags"] = {r.name: r.metrics() for r in self.runs}
         else:
             m.update(self.runs[0].metrics())
+        m["setup"] = dict(self.setup_report) | m.get("setup", {})  # the anchors (and one Crazyflie's yaw)
         m.update(self.arena_metrics())
         return m
 

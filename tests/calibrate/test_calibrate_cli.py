@@ -36,7 +36,7 @@ def one_line_error(capsys, argv: list[str], *needles: str) -> str:  # type: igno
 
 
 def scenario(tmp_path: Path, **radio: Any) -> Path:
-    m = default_mapping()
+    m = default_mapping("ideal")
     m["radio"].update(radio)
     path = tmp_path / "room.yaml"
     path.write_text(yaml.safe_dump(m))
@@ -45,7 +45,8 @@ def scenario(tmp_path: Path, **radio: Any) -> Path:
 
 def test_simulated_room_within_5cm_in_under_10s(capsys, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     out, js = tmp_path / "anchors.yaml", tmp_path / "cal.json"
-    code, stdout, err = run(capsys, ["calibrate", "--sim", "--rangings", "20", "--out", str(out), "--json", str(js)])
+    code, stdout, err = run(capsys, ["calibrate", "--sim", "--scenario", "ideal", "--rangings", "20", "--out", str(out),
+                                     "--json", str(js)])
     assert code == 0, err
     d = json.loads(js.read_text())
     assert d["truth"]["rms_m"] < 0.05                     # the default room: range noise 5 cm
@@ -61,8 +62,8 @@ def test_simulated_room_within_5cm_in_under_10s(capsys, tmp_path: Path) -> None:
 
 
 def numbered_from_zero(tmp_path: Path) -> Path:
-    """The default room with its anchors numbered 0-5, as the Crazyflie numbers them."""
-    m = default_mapping()
+    """The ideal room with its anchors numbered 0-5, as the Crazyflie numbers them."""
+    m = default_mapping("ideal")
     m["anchors"] = {i: m["anchors"][i + 1] for i in range(6)}
     path = tmp_path / "room0.yaml"
     path.write_text(yaml.safe_dump(m))
@@ -73,7 +74,7 @@ def numbered_from_zero(tmp_path: Path) -> Path:
 def test_the_reference_frame_is_the_three_lowest_ids(capsys, tmp_path: Path, first: int) -> None:
     """Anchor 0 is an ordinary anchor: a room numbered from 0 calibrates as well as one from 1,
     on the three lowest ids (docs/calibration.md)."""
-    room = ["--scenario", str(numbered_from_zero(tmp_path))] if first == 0 else []
+    room = ["--scenario", str(numbered_from_zero(tmp_path)) if first == 0 else "ideal"]
     out, js = tmp_path / "anchors.yaml", tmp_path / "cal.json"
     code, stdout, err = run(capsys, ["calibrate", "--sim", *room, "--rangings", "10", "--quiet", "--out", str(out),
                                      "--json", str(js)])
@@ -95,7 +96,7 @@ def test_port_mode_against_a_serial_device(capsys, tmp_path: Path) -> None:  # t
     from uwbloc.sim.serial_link import SimSerialPort
 
     out = tmp_path / "anchors.yaml"
-    with SimSerialPort(load_scenario(None).arena) as sim:
+    with SimSerialPort(load_scenario("ideal").arena) as sim:
         code, stdout, err = run(capsys, ["calibrate", "--port", sim.path, "--ids", "1-6", "--rangings", "10",
                                          "--above", "5,6", "--out", str(out)])
     assert code == 0, err
@@ -131,7 +132,7 @@ def test_flying_on_the_calibrated_file(capsys, tmp_path: Path) -> None:  # type:
 def ten_anchor_room(tmp_path: Path) -> Path:
     """The default room with four more anchors at mid heights and offsets of +-15 cm: enough
     pairs for per-anchor antenna-delay offsets."""
-    m = default_mapping()
+    m = default_mapping("ideal")
     m["anchors"].update({7: {"x": 0.1, "y": 3.0, "z": 2.0}, 8: {"x": 5.9, "y": 3.0, "z": 1.2},
                          9: {"x": 3.0, "y": 0.1, "z": 1.6}, 10: {"x": 3.0, "y": 5.9, "z": 0.8}})
     m["radio"]["antenna_delay_spread_ticks"] = 30.0

@@ -131,11 +131,13 @@ def test_the_localizer_subtracts_the_model_seen_from_its_last_estimate() -> None
 
     def rmse(anchor_set: AnchorSet, flight) -> float:
         est, tru, _ = run(Localizer(host, anchor_set), flight)
+        if not len(est):  # the readings never agreed on a first fix: no track at all
+            return math.inf
         return ErrorStats.from_arrays(est, tru).rmse_3d
 
     ideal = rmse(anchors, simulate(cfg))
     biased = _biased_flight(bias, cfg)
     raw = rmse(anchors, biased)
     calibrated = rmse(AnchorSet(anchors.ids, anchors.positions, bias), biased)
-    assert raw > 4 * ideal                      # 15-40 cm short, +-15 cm with the angles
+    assert raw > 4 * ideal                      # 15-40 cm short, +-15 cm with the angles (or no track)
     assert calibrated < 1.15 * ideal, (calibrated, ideal)

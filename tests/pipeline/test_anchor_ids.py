@@ -16,8 +16,9 @@ from uwbloc.scenario import default_mapping
 
 
 def room(tmp_path: Path, ids: tuple[int, ...]) -> Path:
-    """The default room (anchors 1-6) with its anchors renumbered to `ids`."""
-    m = default_mapping()
+    """The ideal room (anchors 1-6) with its anchors renumbered to `ids` (in the realistic room
+    each radio's errors are drawn for its address: renumbered, they are other devices)."""
+    m = default_mapping("ideal")
     old = sorted(m["anchors"])
     m["anchors"] = {new: m["anchors"][o] for new, o in zip(ids, old)}
     path = tmp_path / "room.yaml"
@@ -63,4 +64,6 @@ def test_a_room_numbered_from_zero_flies_and_replays(tmp_path: Path, numbered_fr
                  "--json", str(rj)]) == 0
     r = json.loads(rj.read_text())
     assert set(r["anchors"]) == {str(i) for i in ids} and r["anchors"][str(ids[0])]["rangings"] > 100
-    assert r["rmse_m"]["3d"] == pytest.approx(m["rmse_m"]["3d"], rel=0.25)
+    # the live run knows its take-off pad (start_position_m); replay finds the first fix from the
+    # ranges alone, so its first second is worse
+    assert r["rmse_m"]["3d"] == pytest.approx(m["rmse_m"]["3d"], rel=0.4)

@@ -10,10 +10,11 @@ import pytest
 
 from uwbloc.anchors import AnchorSet
 from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
+from uwbloc.estimate.config import LocalizerConfig
 from uwbloc.estimate.types import PositionEstimate, RangeBatch
 from uwbloc.link.clock import MonotonicClock, SteppedClock
 from uwbloc.link.transport import Clock, Transport
-from uwbloc.pipeline.runner import HostPipeline
+from uwbloc.pipeline.runner import HostPipeline, HostSettings
 from uwbloc.pipeline.pose import Pose
 from uwbloc.protocol import ADDR_TAG_BASE, DISTANCES_PER_PAGE, PAN_ID
 
@@ -96,7 +97,8 @@ class _Slow:
 def test_latency_counts_the_processing_once(wall_clock: bool) -> None:
     anchors = room(6)
     link = DeckLink(anchors, MonotonicClock() if wall_clock else SteppedClock(10.0), rtt_s=0.002)
-    pipeline = HostPipeline(link, anchors)
+    # a pose from every poll (the ekf's first fix would gather 0.2 s of readings first)
+    pipeline = HostPipeline(link, anchors, HostSettings(localizer=LocalizerConfig(method="solver")))
     pipeline.localizer = _Slow(pipeline.localizer, 0.03)  # type: ignore[assignment]
     seen: list[tuple[float, Pose, float]] = []  # (newest reading, pose, clock when it came)
     newest: list[float] = []

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import sys
 import time
@@ -26,12 +27,19 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("sim", help="fly the simulated arena and score the localization",
                        description="Fly a simulated Crazyflie among simulated DW1000 anchors, each running the "
                                    "real firmware core, through the host pipeline; print accuracy against ground "
-                                   "truth and the Cramer-Rao bound. Without --scenario: the embedded default "
-                                   "(6 anchors in a 6 x 6 x 3 m room, a 30 s figure-8 at 1 m).")
+                                   "truth and the Cramer-Rao bound. Without --scenario: the embedded default, a "
+                                   "realistic room (6 anchors in 6 x 6 x 3 m, radios with the errors of real "
+                                   "DW1000s, the host on anchors from `uwbloc calibrate --sim`, a 30 s figure-8 at "
+                                   "1 m); --scenario ideal: the ideal world for maths checks.")
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (see --print-scenario), or a shipped one by "
-                                                      "name: classroom (four Crazyflies in time slots)")
+                                                      "name: default, ideal (no radio errors, the true anchors), "
+                                                      "classroom (four Crazyflies in time slots)")
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
     p.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
+    p.add_argument("--seeds", metavar="LIST", help="fly once per seed (e.g. 1-10 or 1,3,5) and print one line each "
+                                                   "and their worst and mean")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="change one scenario key (YAML value), e.g. --set radio.outlier_prob=0.3; repeatable")
     p.add_argument("--slots", type=int, metavar="M", help="TWR time slots for every Crazyflie's host (overrides "
                                                           "host.slots; 0: none, the Crazyflies range at will)")
     p.add_argument("--alone", action="store_true", help="with `tags:`: also fly each Crazyflie with the room to "
@@ -42,7 +50,8 @@ def add_parser(sub: Any) -> None:
                                                      "the simulated anchors stay where the scenario puts them")
     p.add_argument("--config", metavar="FILE",
                    help="host settings (YAML with a `host:` section), replacing the scenario's")
-    p.add_argument("--print-scenario", action="store_true", help="print the default scenario and exit")
+    p.add_argument("--print-scenario", action="store_true",
+                   help="print the default scenario (or the shipped one --scenario names) and exit")
     p.add_argument("--print-host-config", action="store_true",
                    help="print every key of the `host:` section with its default")
     p.add_argument("--serve-udp", type=int, metavar="PORT",
@@ -104,19 +113,97 @@ def serve_udp(sc: Scenario, port: int, duration: float | None, quiet: bool) -> i
     return 0
 
 
+def parse_seeds(text: str) -> list[int]:
+    """'1-10', '1,3,5', '2-4,9' -> seeds."""
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                out += list(range(lo, hi + 1))
+            elif part:
+                out.append(int(part))
+    except ValueError:
+        raise UserError(f"--seeds: {text!r} is not a list of seeds (e.g. 1-10 or 1,3,5)") from None
+    if not out or len(out) > 1000:
+        raise UserError(f"--seeds: {text!r} names no seeds (or more than 1000)")
+    return out
+
+
+def run_seeds(sc: Scenario, seeds: list[int], args: argparse.Namespace) -> int:
+    """One flight per seed: a line each (one per Crazyflie with `tags:`), then the worst and the
+    mean of the figures."""
+    from uwbloc.sim_session import SimSession
+
+    host_anchors = load_anchors(args.anchors) if args.anchors else None
+    bias = announce(host_anchors, args.anchors) if host_anchors is not None else None
+    rows, scored = [], []
+    for seed in seeds:
+        run_sc = dataclasses.replace(sc, arena=dataclasses.replace(sc.arena, seed=seed))
+        m = SimSession(run_sc, host_anchors=host_anchors).run() | {"range_bias": bias}
+        rows.append(m)
+        per_tag = m["tags"].items() if sc.multi else [("", m)]
+        for name, tm in per_tag:
+            scored.append(tm)
+            print(seed_line(seed, tm, name), flush=True)
+    print(seeds_summary(scored))
+    write_json(args.json, {"seeds": seeds, "runs": rows})
+    return 0
+
+
+def seed_line(seed: int, m: dict[str, Any], tag: str = "") -> str:
+    label = f"seed {seed:3d}{' ' + tag if tag else ''}"
+    if "rmse_m" not in m:
+        return f"{label}: no pose scored ({m.get('poses', 0)} poses)"
+    ok, r = m["ok"], m["rmse_m"]
+    cov = "-" if m.get("coverage_95") is None else f"{m['coverage_95']:.3f}"
+    worst_ok = "-" if ok["max_m"] is None else f"{ok['max_m'] * 100:.1f}"
+    return (f"{label}: rmse 3d {r['3d'] * 100:5.1f} cm (z {r['z'] * 100:4.1f})  p95 {m['p95_m'] * 100:5.1f}  "
+            f"coverage_95 {cov}  ok {ok['poses']}/{m['poses']}, worst ok {worst_ok} cm, {ok['over_limit']} ok beyond "
+            f"{ok['limit_m'] * 100:.0f} cm")
+
+
+def seeds_summary(rows: list[dict[str, Any]]) -> str:
+    scored = [m for m in rows if "rmse_m" in m]
+    if not scored:
+        return "no run was scored"
+    rmse = [m["rmse_m"]["3d"] for m in scored]
+    cov = [m["coverage_95"] for m in scored if m.get("coverage_95") is not None]
+    over = sum(m["ok"]["over_limit"] for m in scored)
+    line = f"{len(scored)} runs: rmse 3d mean {100 * sum(rmse) / len(rmse):.1f} cm, worst {100 * max(rmse):.1f} cm"
+    if cov:
+        line += f"; coverage_95 {min(cov):.3f}-{max(cov):.3f}"
+    return line + f"; ok poses beyond {scored[0]['ok']['limit_m'] * 100:.0f} cm: {over}"
+
+
 def run(args: argparse.Namespace) -> int:
     # The simulator is imported here, not at the top: `uwbloc run` on hardware builds this
     # parser too and must not load it.
-    from uwbloc.scenario import default_text, load_scenario
+    from uwbloc.scenario import SHIPPED, default_text, parse_scenario, read_scenario_mapping, set_key, shipped_name
     from uwbloc.sim_session import SimSession, compare_alone
 
     if args.print_scenario:
-        sys.stdout.write(default_text())
+        name = shipped_name(args.scenario)
+        if name is None:
+            raise UserError(f"--print-scenario prints a shipped scenario ({', '.join(SHIPPED)}), not {args.scenario}")
+        sys.stdout.write(default_text(name))
         return 0
     if args.print_host_config:
         sys.stdout.write(describe_host())
         return 0
-    sc = apply_overrides(load_scenario(args.scenario), args.duration, args.seed)
+    data, source = read_scenario_mapping(args.scenario)
+    if args.set:
+        if not isinstance(data, dict):
+            raise UserError(f"{source}: a scenario is a mapping")
+        data = copy.deepcopy(data)
+        for assignment in args.set:
+            set_key(data, assignment)
+    sc = apply_overrides(parse_scenario(data, source), args.duration, args.seed)
+    if args.seeds is not None:
+        if args.seed is not None or args.out or args.serve_udp is not None:
+            raise UserError("--seeds flies several runs: not with --seed, --out or --serve-udp")
+        return run_seeds(sc, parse_seeds(args.seeds), args)
     if args.config:
         # The recording's meta.json keeps the settings the run used (uwbloc tune starts there).
         sc = dataclasses.replace(sc, host=load_host_config(args.config),
@@ -132,6 +219,10 @@ def run(args: argparse.Namespace) -> int:
     session = SimSession(sc, out=args.out, host_anchors=host_anchors)
     progress = None
     if not args.quiet:
+        setup = session.setup_report
+        if setup["anchors"] == "calibrate":
+            print(f"set-up: anchors self-localized (uwbloc calibrate --sim), {setup['anchor_rms_m'] * 100:.1f} cm "
+                  f"RMS from the room's truth; {setup['delays']}", file=sys.stderr)
         for r in session.runs:
             r.pipeline.on_event(_named_events(r.name) if sc.multi else print_event)
         bar = Progress("sim", sc.duration_s)

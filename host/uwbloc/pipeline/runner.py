@@ -17,6 +17,7 @@ modified by the pipeline afterwards: they may be kept.
 """
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from collections.abc import Callable
@@ -37,6 +38,7 @@ from .poller import Poller, PollSettings, Snapshot, reading_instants
 from .pose import Pose
 from .loop import PipelineLoop
 from .stats import PipelineStats
+from .yaw_setup import YawMeasurement, YawSetup
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,11 @@ class HostPipeline(PipelineLoop[PollResult]):
         self._events: list[StatusEvent] = []
         self._event_callbacks: list[Callable[[StatusEvent], None]] = []
         self._attitude: Attitude | None = None
+        self._attitude_settings = settings.attitude
+        self._raw_yaw: float | None = None
+        w = settings.attitude.yaw_setup_s
+        self.yaw_setup: YawSetup | None = YawSetup(w) if w[1] > w[0] else None
+        self.yaw_measurement: YawMeasurement | None = None
         self._started = False
         self._restored = 0
         self._anchors_lock = threading.Lock()
@@ -158,9 +165,12 @@ class HostPipeline(PipelineLoop[PollResult]):
             self._event(ev)
         if snap.attitude is not None:
             a = snap.attitude
-            self._attitude = correct(a.roll_deg, a.pitch_deg, a.yaw_deg, self.settings.attitude)
+            self._raw_yaw = a.yaw_deg
+            self._attitude = correct(a.roll_deg, a.pitch_deg, a.yaw_deg, self._attitude_settings)
         processing = time.perf_counter() - wall0
         self._record_inputs(snap)
+        if est is not None and self.yaw_setup is not None and not self.yaw_setup.done:
+            self._measure_yaw(est.t, est.position)
         pose = None if est is None else self._pose(est, batch, snap, t_ready, processing)
         self._deliver(lambda: PollResult(batch, est, pose), pose, processing)
         return pose
@@ -176,9 +186,18 @@ class HostPipeline(PipelineLoop[PollResult]):
         pose = Pose(t=est.t, position=est.position, velocity=est.velocity,
                     roll_deg=att.roll_deg if att else None, pitch_deg=att.pitch_deg if att else None,
                     yaw_deg=att.yaw_deg if att else None, status=est.status,
-                    latency_s=t_ready - newest + processing)
+                    latency_s=t_ready - newest + processing, covariance=est.covariance)
         self._record_pose(pose)
         return pose
+
+    def _measure_yaw(self, t: float, position: np.ndarray) -> None:
+        assert self.yaw_setup is not None
+        result = self.yaw_setup.add(t, position, self._raw_yaw)
+        if result is None:
+            return
+        self.yaw_measurement = result
+        if result.offset_deg is not None:
+            self._attitude_settings = dataclasses.replace(self._attitude_settings, yaw_offset_deg=result.offset_deg)
 
     def _batch(self, snap: Snapshot) -> RangeBatch:
         measured = reading_instants(snap.t_reply_s, snap.ages_s, snap.rtt_s)
@@ -217,10 +236,17 @@ class HostPipeline(PipelineLoop[PollResult]):
         p = pose.position
         rec.row("estimates.csv", (t_ms, _f(p[0]), _f(p[1]), _f(p[2])))
         v = pose.velocity if pose.velocity is not None else (np.nan,) * 3
+        c = pose.covariance
+        cov = ((c[0, 0], c[1, 1], c[2, 2], c[0, 1], c[0, 2], c[1, 2]) if c is not None else (None,) * 6)
         rec.row("poses.csv", (t_ms, _f(p[0]), _f(p[1]), _f(p[2]), _f(v[0]), _f(v[1]), _f(v[2]),
                               _f(pose.roll_deg), _f(pose.pitch_deg), _f(pose.yaw_deg), pose.status,
-                              f"{pose.latency_s * 1e3:.3f}"))
+                              f"{pose.latency_s * 1e3:.3f}", *(_g(x) for x in cov)))
 
 
 def _f(x: float | None) -> str:
     return "" if x is None or x != x else f"{x:.5f}"
+
+
+def _g(x: float | None) -> str:
+    """A variance: m^2 from below a square millimetre up, four significant digits."""
+    return "" if x is None or x != x else f"{x:.4g}"

@@ -5,6 +5,7 @@ run is reproducible bit for bit for a given seed.
 """
 from __future__ import annotations
 
+import math
 import random
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,6 +16,7 @@ from uwbloc.protocol import (PAN_ID, PARAM_TAG_RANGING_GAP_US, PARAM_TAG_REPLY_T
                              AppType, PollKind, anchor_address, tag_address)
 
 from .attitude import AttitudeModel, OnboardAttitude, true_attitude
+from .channel import NodeErrors
 from .clock import WRAP, DeviceClock
 from .events import EventLoop
 from .medium import Medium, RadioModel, RadioNode
@@ -37,6 +39,16 @@ class AnchorFailure:
     anchor_id: int
     from_s: float
     to_s: float
+
+
+@dataclass(frozen=True)
+class AnchorChange:
+    """Unannounced, at `at_s`: the anchor is moved by `move_m` and/or its ranges grow by `bias_m`
+    (a new obstacle, a bumped stand); the host is not told."""
+    anchor_id: int
+    at_s: float
+    move_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    bias_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -76,6 +88,7 @@ class ArenaConfig:
     attitude: AttitudeModel = field(default_factory=AttitudeModel)
     firmware: TagFirmware = field(default_factory=TagFirmware)
     anchor_failures: tuple[AnchorFailure, ...] = ()
+    anchor_changes: tuple[AnchorChange, ...] = ()
     seed: int = 1
     hardware_seed: int | None = None  # the devices' clocks and antenna delays (None: from seed)
 
@@ -107,7 +120,8 @@ class SimCrazyflie:
         model = cfg.radio
         address = tag_address(spec.address_slot)
         self.node = RadioNode(arena.medium, spec.name, address, PAN_ID, clock, self.trajectory.position_tuple,
-                              delays[0], delays[1])
+                              delays[0], delays[1], yaw=self.trajectory.yaw_deg)
+        arena.register_errors(self.node, is_tag=True)
         fw = cfg.firmware
         # The deck subtracts the nominal antenna delays in software; deviations stay as bias.
         self.engine = TagEngine(self.node, TagSettings(
@@ -166,13 +180,15 @@ class Arena:
         self.anchor_engines: dict[int, AnchorEngine] = {}
         for aid, pos in zip(cfg.anchors.ids, cfg.anchors.positions):
             p = (float(pos[0]), float(pos[1]), float(pos[2]))
-            node = RadioNode(self.medium, f"anchor {aid}", anchor_address(aid), PAN_ID, self._clock(), _fixed(p),
+            node = RadioNode(self.medium, f"anchor {aid}", anchor_address(aid), PAN_ID, self._clock(),
+                             self._anchor_place(aid, anchor_address(aid), p),
                              *self._delays())
             # In self-localization an anchor ranges the others as the deck does: the nominal
             # antenna delays subtracted in software.
             engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, anchor_id=aid, localize=LocalizeSettings(
                 antenna_delay_ticks=2 * cfg.radio.antenna_delay_ticks)))
             node.engine = engine
+            self.register_errors(node, is_tag=False)
             self.medium.add(node)
             self.anchors[aid] = node
             self.anchor_engines[aid] = engine
@@ -200,6 +216,39 @@ class Arena:
         if not self.crazyflies:
             raise AttributeError("this arena was built without Crazyflies")
         return self.crazyflies[0]
+
+    def _anchor_place(self, aid: int, address: int, p: Vec3) -> Callable[[float], Vec3]:
+        """The anchor's position as time goes on (it stays put unless a change moves it)."""
+        moves = [(c.at_s, c.move_m) for c in self.cfg.anchor_changes if c.anchor_id == aid and any(c.move_m)]
+        for c in self.cfg.anchor_changes:
+            if c.anchor_id == aid and c.bias_m:
+                self.medium.add_bias_step(address, c.at_s, c.bias_m)
+        if not moves:
+            return _fixed(p)
+        at, (dx, dy, dz) = moves[0]
+        moved = (p[0] + dx, p[1] + dy, p[2] + dz)
+        return lambda t: moved if t >= at else p
+
+    def register_errors(self, node: RadioNode, is_tag: bool) -> None:
+        """Draw the node's own radio errors (antenna delay, pattern) into the medium's channel,
+        from the hardware's seed: the same device under every flight seed when the scenario
+        fixes `hardware_seed`. Anchors are mounted facing the middle of the room."""
+        channel = self.medium.channel
+        if channel is None:
+            return
+        facing = 0.0
+        if not is_tag:
+            here = node.position(0.0)
+            centre = self.cfg.anchors.positions.mean(axis=0)
+            facing = math.degrees(math.atan2(centre[1] - here[1], centre[0] - here[0]))
+        seed = self.cfg.hardware_seed if self.cfg.hardware_seed is not None else self.cfg.seed
+        channel.add_node(node.address, NodeErrors.draw(channel.model, seed, node.address, is_tag, facing), is_tag)
+
+    def anchor_errors(self, anchor_id: int) -> NodeErrors | None:
+        """The simulated anchor's own radio errors (the truth the metrics compare with)."""
+        channel = self.medium.channel
+        node = self.anchors.get(anchor_id)
+        return channel.nodes.get(node.address) if channel is not None and node is not None else None
 
     def _clock(self) -> DeviceClock:
         ppm = self.cfg.radio.clock_drift_ppm

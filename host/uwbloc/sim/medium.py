@@ -5,9 +5,12 @@ Physics modelled (parameters in `RadioModel`, documented in docs/simulation.md):
 - each DW1000's free-running clock (offset, drift in ppm) stamps the RMARKER of every frame;
 - TX and RX antenna delays: true per-device values in the air path, the programmed values
   subtracted by the radio, so an uncalibrated device shows up as a range bias;
-- first-path detection jitter: Gaussian noise on every receive timestamp, scaled so that one
-  DS-TWR range has standard deviation `range_noise_m` (see `rx_jitter_ticks`);
-- NLOS: each tag-anchor link is blocked with probability `outlier_prob` per channel coherence
+- first-path detection jitter on every receive timestamp, scaled so that one DS-TWR range has
+  standard deviation sqrt(range_noise_m^2 + (range_noise_per_m * d)^2) at distance d (see
+  `rx_jitter_ticks`): Gaussian, or Student t with `noise_tail_dof` degrees of freedom;
+- the link errors of real radios (channel.py): antenna-delay errors per node, antenna patterns,
+  the received level's bias, NLOS episodes as a Markov process with body shadowing;
+- simple outliers: each link is blocked with probability `outlier_prob` per channel coherence
   time; a blocked link's first path arrives `outlier_bias_m` late (a positive range bias);
 - frame loss with probability `loss_prob` per frame (preamble not detected: no event);
 - bit errors with probability `corrupt_prob` per frame: the 802.15.4 FCS (CRC-16/KERMIT,
@@ -33,6 +36,7 @@ from uwbloc.core.engines import NEVER, RX_AFTER, CRadio, RadioEvent
 from uwbloc.protocol import ADDR_BROADCAST, SPEED_OF_LIGHT_MPS, TICK_HZ
 from uwbloc.protocol.fcs import fcs_append, fcs_check
 
+from .channel import AntennaDelayModel, Channel, NlosModel, OrientationModel, PowerBiasModel, has_errors
 from .clock import WRAP, DeviceClock
 from .events import EventLoop
 from .phy import PhyMode
@@ -56,11 +60,24 @@ class RadioModel:
     mcu_latency_us: float = 150.0           # radio event -> next TX start (IRQ, SPI, engine)
     mcu_jitter_us: float = 30.0
     coherence_s: float = 0.003              # how long one NLOS draw holds for a link
+    range_noise_per_m: float = 0.0          # jitter growing with distance (std per metre)
+    noise_tail_dof: float = 0.0             # Student t degrees of freedom of the jitter (0: Gaussian)
+    antenna_delays: AntennaDelayModel = field(default_factory=AntennaDelayModel)
+    orientation: OrientationModel = field(default_factory=OrientationModel)
+    nlos: NlosModel = field(default_factory=NlosModel)
+    power_bias: PowerBiasModel = field(default_factory=PowerBiasModel)
     phy: PhyMode = field(default_factory=PhyMode)
 
     @property
     def rx_jitter_ticks(self) -> float:
         return self.range_noise_m / TWR_NOISE_GAIN / M_PER_TICK
+
+    def range_std_m(self, distance_m: float, blocked: bool = False) -> float:
+        """Std of one DS-TWR ranging at this distance (line of sight, or blocked)."""
+        v = self.range_noise_m ** 2 + (self.range_noise_per_m * distance_m) ** 2
+        if blocked:
+            v += self.nlos.jitter_m ** 2
+        return math.sqrt(v)
 
 
 @dataclass(slots=True)
@@ -77,6 +94,7 @@ class _Incoming:
     air: _OnAir
     t_preamble: float     # first energy at the receiver
     rx_ticks: float       # digital RMARKER time on the receiver's clock, before jitter
+    jitter_ticks: float   # first-path detection error of this reception
 
 
 class RadioNode(CRadio):
@@ -86,10 +104,11 @@ class RadioNode(CRadio):
 
     def __init__(self, medium: Medium, name: str, address: int, pan_id: int, clock: DeviceClock,
                  position: Callable[[float], tuple[float, float, float]], tx_delay_ticks: float, rx_delay_ticks: float,
-                 programmed_delay_ticks: int = 0) -> None:
+                 programmed_delay_ticks: int = 0, yaw: Callable[[float], float] | None = None) -> None:
         super().__init__()
         self.medium, self.name, self.address, self.pan_id = medium, name, address, pan_id
         self.clock, self.position = clock, position
+        self.yaw = yaw  # heading (deg) of a node that turns (the Crazyflie's deck)
         self.tx_delay_s = tx_delay_ticks / TICK_HZ
         self.rx_delay_s = rx_delay_ticks / TICK_HZ
         self.programmed_delay = programmed_delay_ticks
@@ -187,8 +206,7 @@ class RadioNode(CRadio):
         if outcome is not rx.air.frame and not fcs_check(outcome):
             self.deliver(RadioEvent.RX_FAILED)
             return
-        jitter = self.medium.normal() * self.medium.rx_jitter_ticks
-        st.rx_ts = (int(rx.rx_ticks + jitter) - self.programmed_delay) % WRAP
+        st.rx_ts = (int(rx.rx_ticks + rx.jitter_ticks) - self.programmed_delay) % WRAP
         n = len(outcome) - 2
         ffi.memmove(st.rx_buf, outcome, n)
         st.rx_len = n
@@ -201,13 +219,23 @@ class Medium:
     def __init__(self, loop: EventLoop, model: RadioModel, rng: random.Random) -> None:
         self.loop, self.model, self.rng = loop, model, rng
         self.rx_jitter_ticks = model.rx_jitter_ticks
+        # range_std_m's terms, for the per-frame hot path: floor^2, per metre, NLOS^2, ticks per metre of std
+        self._noise = (model.range_noise_m ** 2, model.range_noise_per_m, model.nlos.jitter_m ** 2,
+                       1.0 / TWR_NOISE_GAIN / M_PER_TICK)
         # standard normals drawn in blocks: one numpy call per 4096 frames, not one per frame
         self._normals = np.random.default_rng(rng.getrandbits(64))
         self._block: list[float] = []
+        self._tblock: list[float] = []
         self.nodes: list[RadioNode] = []
         self._by_address: dict[int, list[RadioNode]] = {}
         self._listeners: list[RadioNode] = []  # nodes that may hear frames addressed to others
         self._nlos: dict[tuple[int, int], tuple[float, float]] = {}
+        self._steps: dict[int, list[tuple[float, float]]] = {}
+        self.channel = Channel(model, rng) if has_errors(model) else None
+        self._per_distance = model.range_noise_per_m > 0 or self.channel is not None
+        dof = model.noise_tail_dof
+        self._tail_dof = dof if dof > 2 else 0.0
+        self._tail_scale = math.sqrt((dof - 2) / dof) if dof > 2 else 1.0
         self._on_air: list[_OnAir] = []
         self._air_time: dict[int, float] = {}  # frame length -> air time, for this PHY mode
         self._rmarker_s = model.phy.rmarker_s
@@ -228,9 +256,30 @@ class Medium:
             self._block = self._normals.standard_normal(4096).tolist()
         return self._block.pop()
 
+    def jitter(self) -> float:
+        """A unit-variance first-path error: Gaussian or Student t."""
+        if not self._tblock:
+            if self._tail_dof:
+                self._tblock = (self._normals.standard_t(self._tail_dof, 4096) * self._tail_scale).tolist()
+            else:
+                self._tblock = self._normals.standard_normal(4096).tolist()
+        return self._tblock.pop()
+
     def mcu_latency_s(self) -> float:
         m = self.model
         return max(10.0, m.mcu_latency_us + m.mcu_jitter_us * self.normal()) * 1e-6
+
+    def add_bias_step(self, address: int, at_s: float, bias_m: float) -> None:
+        """From at_s on, every range of that node reads bias_m longer (a scenario change)."""
+        self._steps.setdefault(address, []).append((at_s, bias_m))
+
+    def step_bias_m(self, a: int, b: int, t: float) -> float:
+        total = 0.0
+        for addr in (a, b):
+            for at, bias in self._steps.get(addr, ()):
+                if t >= at:
+                    total += bias
+        return total
 
     def link_bias_m(self, a: int, b: int) -> float:
         """Excess path of the a-b link now: NLOS blockage held for one coherence time."""
@@ -290,13 +339,31 @@ class Medium:
             if overhearing and dst != ADDR_BROADCAST:
                 targets = [*targets, *overhearing]
             p_src = src.position(t_start)
+            channel = self.channel
+            outliers = self.model.outlier_prob > 0
+            per_distance = self._per_distance
+            s0, k, nlos2, scale = self._noise
             for node in targets:
                 if node is src or not node.powered or node.pan_id != pan:
                     continue
-                d = math.dist(node.position(t_start), p_src) + self.link_bias_m(src.address, node.address)
+                p_dst = node.position(t_start)
+                geo = math.dist(p_dst, p_src)
+                d = geo + self.link_bias_m(src.address, node.address) if outliers else geo
+                if self._steps:
+                    d += self.step_bias_m(src.address, node.address, t_start)
+                if channel is not None:
+                    extra, blocked = channel.excess(src, p_src, node, p_dst, t_start)
+                    d += extra
+                    kd = k * geo
+                    jitter = self.jitter() * math.sqrt(s0 + kd * kd + (nlos2 if blocked else 0.0)) * scale
+                elif per_distance:
+                    kd = k * geo
+                    jitter = self.jitter() * math.sqrt(s0 + kd * kd) * scale
+                else:
+                    jitter = self.jitter() * self.rx_jitter_ticks
                 t_air = d / SPEED_OF_LIGHT_MPS
                 rx_digital = t_rmarker + src.tx_delay_s + t_air + node.rx_delay_s
-                receptions.append((node, _Incoming(air, t_start + t_air, float(node.clock.ticks(rx_digital)))))
+                receptions.append((node, _Incoming(air, t_start + t_air, float(node.clock.ticks(rx_digital)), jitter)))
         # One event ends the frame for the sender and then for its receivers: they hear its
         # end one time of flight (tens of ns) later, far below the engines' microsecond clock;
         # their timestamps keep the exact time of flight.
