@@ -19,14 +19,15 @@ from uwbloc.anchors import AnchorFileError, AnchorSet, parse_anchors
 from uwbloc.configfile import ConfigError, parse_dataclass
 from uwbloc.host_settings import HostSettings, parse_host
 from uwbloc.pipeline.slots import check_slots
-from uwbloc.sim.arena import RADIO_ADDRESS_MAX, AnchorChange, AnchorFailure, ArenaConfig, TagFirmware, TagSpec
+from uwbloc.sim.arena import (MODES, RADIO_ADDRESS_MAX, AnchorChange, AnchorFailure, ArenaConfig, TagFirmware,
+                             TagSpec, TdoaRoom)
 from uwbloc.sim.attitude import AttitudeModel
 from uwbloc.sim.link import LinkModel
 from uwbloc.sim.medium import RadioModel
 from uwbloc.sim.trajectory import KINDS, YAW_MODES, TrajectoryConfig
 
-TOP_KEYS = ("duration_s", "seed", "hardware_seed", "anchors", "trajectory", "tags", "radio", "link", "crazyflie",
-            "setup", "host")
+TOP_KEYS = ("duration_s", "seed", "hardware_seed", "mode", "anchors", "trajectory", "tags", "radio", "link",
+            "crazyflie", "tdoa", "setup", "host")
 _TAG_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,31}$")  # a folder name in recordings
 
 
@@ -74,7 +75,7 @@ class Scenario:
 
 
 # Scenarios shipped with uwbloc, by name (`uwbloc sim --scenario ideal`): data/<name>_scenario.yaml
-SHIPPED = ("default", "ideal", "classroom")
+SHIPPED = ("default", "ideal", "classroom", "tdoa_classroom")
 
 
 def default_text(name: str = "default") -> str:
@@ -165,9 +166,13 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
     if anchors.range_bias is not None:  # the room's true anchors have no calibration to apply
         raise ConfigError(f"{source}: anchors: range_bias belongs in the host's anchors file (--anchors), "
                           "not in the simulated room")
-    duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed", "hardware_seed") if k in data}, source)
+    duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed", "hardware_seed", "mode") if k in data},
+                               source)
     if duration.duration_s <= 0:
         raise ConfigError(f"{source}.duration_s: must be > 0")
+    if duration.mode not in MODES:
+        raise ConfigError(f"{source}.mode: {duration.mode!r} is not one of {', '.join(MODES)}")
+    tdoa = _tdoa_room(_section(data, "tdoa", source), len(anchors.ids), f"{source}.tdoa")
 
     traj = _section(data, "trajectory", source)
     points = traj.pop("points", None) or []
@@ -210,10 +215,11 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
         raise ConfigError(f"{source}.setup.rangings: must be in 1-255")
     arena = ArenaConfig(anchors=anchors, trajectory=trajectory, tags=tags, radio=radio_model, attitude=attitude,
                         firmware=firmware, anchor_failures=failures, anchor_changes=changes, seed=duration.seed,
-                        hardware_seed=duration.hardware_seed)
+                        hardware_seed=duration.hardware_seed, mode=duration.mode, tdoa=tdoa)
     filled = copy.deepcopy(data)
     filled.setdefault("duration_s", duration.duration_s)
     filled.setdefault("seed", duration.seed)
+    filled.setdefault("mode", duration.mode)
     return Scenario(arena, link, host, duration.duration_s, source, filled, slots, setup, pads)
 
 
@@ -222,6 +228,17 @@ class _Top:
     duration_s: float = 30.0
     seed: int = 1
     hardware_seed: int | None = None
+    mode: str = "twr"
+
+
+def _tdoa_room(section: dict[str, Any], anchors: int, where: str) -> TdoaRoom:
+    """The TDoA anchors' cycle, with tdoa_anchor_init's own limits (32 slots, 15 ms)."""
+    room = parse_dataclass(TdoaRoom, section, where)
+    slots = room.slot_count or anchors
+    if not 300 <= room.slot_us <= 15000 or not anchors <= slots <= 32 or slots * room.slot_us > 15000:
+        raise ConfigError(f"{where}: slot_us in 300-15000 us, slot_count 0 (one per anchor) or "
+                          f"{anchors}-32, a cycle of at most 15000 us (here {slots} x {room.slot_us} us)")
+    return room
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ and the metrics a `tags` object keyed by name, beside what the arena measures fo
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import time
 from collections.abc import Callable
@@ -24,13 +25,18 @@ import numpy as np
 from uwbloc.anchors import AnchorSet, save_anchors
 from uwbloc.configfile import ConfigError
 from uwbloc.estimate.types import FRESH
+from uwbloc.core.tdoa_engines import TdoaAnchorEngine, TdoaTagEngine
+from uwbloc.estimate.crlb import CrlbResult
+from uwbloc.estimate.tdoa import crlb_rmse
 from uwbloc.pipeline.runner import HostPipeline, HostSettings, PollResult
+from uwbloc.pipeline.tdoa_runner import TdoaPipeline, TdoaPollResult
 from uwbloc.protocol import PROTO_VERSION, STATS_PER_PAGE
-from uwbloc.recording import ARENA_COLUMNS, FORMAT, VERSION, CsvSink, Recorder
+from uwbloc.recording import ARENA_COLUMNS, FORMAT, TDOA_HEADER, VERSION, CsvSink, Recorder
 from uwbloc.report import RunRecord, pipeline_metrics, slot_metrics, table, tags_table
 from uwbloc.scenario import Scenario
 from uwbloc.sim.airtime import airtime_use
 from uwbloc.sim.arena import Arena, Ranging, SimCrazyflie
+from uwbloc.sim.hosts import HostThreads
 from uwbloc.sim.link import SimTransport
 from uwbloc.sim_setup import host_anchors as host_anchors_from_setup
 from uwbloc.truth import TruthCache
@@ -61,6 +67,9 @@ class TagRun:
     def _record_ranging(self, r: Ranging) -> None:
         assert self.recorder is not None
         self.recorder.row("ranges.csv", (f"{r.t * 1e3:.3f}", r.anchor_id, f"{r.distance_mm / 1000:.3f}"))
+
+    def close(self) -> None:
+        self.pipeline.close()
 
     def _count_fresh(self, result: PollResult) -> None:
         # A pose from a poll that brought at least one new reading (the others are predictions).
@@ -161,6 +170,99 @@ class TagRun:
                 "error_deg": error, "note": ym.note}
 
 
+class TdoaTagRun:
+    """One listening Crazyflie's host side (scenario `mode: tdoa`): its link, a TdoaPipeline that
+    switches its deck to listening and polls the TDoA pages, what it scored and recorded
+    (estimates.csv, truth.csv, and tdoa.csv: the polled pair means, `replay --tdoa`'s format)."""
+
+    def __init__(self, session: SimSession, cf: SimCrazyflie, settings: HostSettings, seed: int,
+                 out: Path | None) -> None:
+        self.session, self.cf, self.name = session, cf, cf.name
+        self.settings = settings
+        self.transport = SimTransport(session.arena, session.scenario.link, seed=seed, crazyflie=cf)
+        self.recorder = None
+        self._tdoa_sink: CsvSink | None = None
+        if out is not None:
+            spec = cf.spec
+            tag = {"name": spec.name, "address": f"{spec.radio_address:010X}", "start_s": spec.start_s}
+            meta = {"source": "sim", "scenario": session.scenario.mapping, "proto_version": PROTO_VERSION,
+                    "mode": "tdoa"}
+            self.recorder = Recorder(out, meta | ({"tag": tag} if session.scenario.multi else {}),
+                                     files=("estimates.csv", "truth.csv"))
+            save_anchors(out / "anchors.yaml", session.host_anchors)
+            self._tdoa_sink = CsvSink(out / "tdoa.csv", TDOA_HEADER)
+        start = settings.localizer.start_position_m
+        self.pipeline = TdoaPipeline(self.transport, session.host_anchors, settings,
+                                     None if start is None else tuple(start))
+        self.pipeline.on_batch(self._count)
+        self.truth = TruthCache(cf.truth)
+        self.record = RunRecord()
+        self.started = False
+        self.fresh_poses = 0
+        self.pair_counts: dict[tuple[int, int], int] = {}
+
+    def _count(self, result: TdoaPollResult) -> None:
+        b = result.batch
+        if result.pose is not None and len(b):
+            self.fresh_poses += 1
+        for a, c, n in zip(b.anchor_a.tolist(), b.anchor_b.tolist(), b.count.tolist()):
+            self.pair_counts[(a, c)] = self.pair_counts.get((a, c), 0) + n
+        if self._tdoa_sink is not None:
+            self._tdoa_sink.rows([(f"{t * 1e3:.3f}", a, c, f"{z:.4f}") for t, a, c, z in
+                                  zip(b.measured_t.tolist(), b.anchor_a.tolist(), b.anchor_b.tolist(), b.tdoa_m.tolist())])
+
+    def step(self) -> float | None:
+        """One poll and its pose; the pose's time, or None when there was none."""
+        self.pipeline.poller.wait_next()
+        pose = self.pipeline.step()
+        if pose is None:
+            return None
+        pos, att = self.truth.at(pose.t)
+        self.record.add(pose.t, pose.position, pose.status, pos, pose.covariance)
+        if self.recorder is not None:
+            t_ms = f"{pose.t * 1e3:.3f}"
+            self.recorder.row("estimates.csv", (t_ms, *(f"{x:.5f}" for x in pose.position)))
+            self.recorder.row("truth.csv", (t_ms, *(f"{x:.5f}" for x in pos), *(f"{x:.4f}" for x in att)))
+        return pose.t
+
+    def close(self) -> None:
+        self.pipeline.close()
+        if self.recorder is not None:
+            self.recorder.close()
+        if self._tdoa_sink is not None:
+            self._tdoa_sink.close()
+
+    def metrics(self) -> dict[str, Any]:
+        sc = self.session.scenario
+        cfg = self.settings.localizer.tdoa
+        t = self.record.t
+        span = t[-1] - t[0] if len(t) > 1 else 0.0
+        pairs = sorted(self.pair_counts)
+        per_poll = np.array([self.pair_counts[p] / span * self.settings.poll.period_s if span > 0 else 1.0
+                             for p in pairs])
+
+        def bound_of(path: np.ndarray) -> CrlbResult:
+            # one poll's bound for the pairs this Crazyflie measured, at their rates
+            return crlb_rmse(sc.anchors, path, pairs, cfg.tdoa_std_m, per_poll, cfg.arrival_share)
+
+        m: dict[str, Any] = {"mode": "tdoa"}
+        m.update(pipeline_metrics(self.pipeline, self.record, sc.anchors, cfg.tdoa_std_m,
+                                  bound_of if pairs else None))
+        m["fresh_update_rate_hz"] = (self.fresh_poses - 1) / span if span > 0 and self.fresh_poses > 1 else 0.0
+        node = self.cf.tag_node
+        assert node is not None
+        engine = node.ctx.tdoa
+        m["tdoa"] = {
+            "tdoas": int(engine.count.tdoas),
+            "tdoa_per_s": int(engine.count.tdoas) / span if span > 0 else 0.0,
+            "pairs_per_s": {f"{a}-{b}": round(n / span, 1) for (a, b), n in sorted(self.pair_counts.items())}
+            if span > 0 else {},
+            "listener": {k: int(getattr(engine.count, k)) for k in TdoaTagEngine.COUNTERS},
+            "table_evicted_unread": int(engine.table.count.evicted_unread),
+        }
+        return m
+
+
 class SimSession:
     def __init__(self, scenario: Scenario, out: str | Path | None = None,
                  host_anchors: AnchorSet | None = None) -> None:
@@ -184,9 +286,11 @@ class SimSession:
         self.out = Path(out) if out is not None else None
         self.arena = Arena(scenario.arena)
         seed = scenario.arena.seed + 1
-        self.runs = [TagRun(self, cf, scenario.host_for(cf.spec), seed + i,
-                            None if self.out is None else self.out / cf.name if scenario.multi else self.out)
-                     for i, cf in enumerate(self.arena.crazyflies)]
+        run_of = TdoaTagRun if scenario.arena.mode == "tdoa" else TagRun
+        self.runs: list[TagRun | TdoaTagRun] = [
+            run_of(self, cf, scenario.host_for(cf.spec), seed + i,
+                   None if self.out is None else self.out / cf.name if scenario.multi else self.out)
+            for i, cf in enumerate(self.arena.crazyflies)]
         if self.out is not None and scenario.multi:
             self._write_meta()
         self.wall_s = 0.0
@@ -195,7 +299,7 @@ class SimSession:
 
     # The single Crazyflie's (or the first one's) host side.
     @property
-    def pipeline(self) -> HostPipeline:
+    def pipeline(self) -> HostPipeline | TdoaPipeline:
         return self.runs[0].pipeline
 
     @property
@@ -222,7 +326,9 @@ class SimSession:
         starts = self._start_times()
         t_end: float | None = None
         try:
-            while t_end is None or self.arena.now < t_end:
+            if sc.arena.mode == "tdoa":
+                self._run_side_by_side(starts, progress)
+            while sc.arena.mode != "tdoa" and (t_end is None or self.arena.now < t_end):
                 # The earliest of every host's next step: starting, or its next poll.
                 i = min(range(len(self.runs)), key=lambda k: self.runs[k].pipeline.poller.next_due()
                         if self.runs[k].started else starts[k])
@@ -245,9 +351,32 @@ class SimSession:
             metrics = self.metrics()
         finally:
             for r in self.runs:
-                r.pipeline.close()
+                r.close()
         self._write_results(metrics)
         return metrics
+
+    def _run_side_by_side(self, starts: list[float], progress: Callable[[float, float], None] | None) -> None:
+        """Every host in its own thread (sim/hosts.py), as on separate computers: ten hosts'
+        round trips overlap instead of queueing behind each other in one loop."""
+        sc = self.scenario
+        t_end = self.t_end = min(starts) + sc.duration_s
+
+        def host(run: TagRun | TdoaTagRun, start: float) -> None:
+            if start >= t_end:  # switched on too late to fly
+                return
+            self.arena.run_until(start)
+            run.pipeline.start()
+            run.started = True
+            while self.arena.now < t_end:
+                t = run.step()
+                if t is not None and progress is not None:
+                    progress(t, sc.duration_s)
+
+        self.arena.hosts = HostThreads(self.arena.loop)
+        try:
+            self.arena.hosts.run([functools.partial(host, r, s) for r, s in zip(self.runs, starts)])
+        finally:
+            self.arena.hosts = None
 
     def arena_metrics(self) -> dict[str, Any]:
         sc, medium = self.scenario, self.arena.medium
@@ -257,7 +386,19 @@ class SimSession:
             "frames": {"on_air": air.frames, "collisions": self._collisions},
             "airtime": air.to_dict(),
             "out_of_slot": sum(e.counters["out_of_slot"] for e in self.arena.anchor_engines.values()),
-        }
+        } | self.tdoa_anchor_metrics()
+
+    def tdoa_anchor_metrics(self) -> dict[str, Any]:
+        """A TDoA room's anchors: their engines' counters, summed (packets sent, late slots, ...)."""
+        engines = self.arena.tdoa_anchors.values()
+        if not engines:
+            return {}
+        totals = {k: sum(e.counters[k] for e in engines) for k in TdoaAnchorEngine.COUNTERS}
+        span = min(self.t_end, self.arena.now)
+        return {"mode": "tdoa", "tdoa_anchors": totals | {
+            "packets_per_s": totals["sent"] / span if span > 0 else 0.0,
+            "cycle": {"slot_count": self.scenario.arena.tdoa.slot_count or len(self.scenario.anchors.ids),
+                      "slot_us": self.scenario.arena.tdoa.slot_us}}}
 
     def metrics(self) -> dict[str, Any]:
         sc = self.scenario
@@ -295,10 +436,10 @@ class SimSession:
 
 def fly_alone(scenario: Scenario, name: str) -> dict[str, Any]:
     """The metrics of one of the scenario's Crazyflies flown with the room to itself and no
-    slots (as one Crazyflie flies today): the reference its accuracy among the others is judged
-    against (docs/multi-tag.md)."""
+    slots (as one Crazyflie flies today), ranging (TWR) also in a TDoA room: the reference its
+    accuracy among the others is judged against (docs/multi-tag.md, docs/tdoa.md)."""
     spec = next(t for t in scenario.arena.tags if t.name == name)
-    alone = dataclasses.replace(scenario, arena=dataclasses.replace(scenario.arena, tags=(spec,)),
+    alone = dataclasses.replace(scenario, arena=dataclasses.replace(scenario.arena, tags=(spec,), mode="twr"),
                                 host=dataclasses.replace(scenario.host, slot_count=0, slot=None), slots={})
     return dict(SimSession(alone).run()["tags"][name])
 

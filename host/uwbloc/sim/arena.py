@@ -12,13 +12,15 @@ from dataclasses import dataclass, field
 
 from uwbloc.anchors import AnchorSet
 from uwbloc.core.engines import AnchorEngine, AnchorSettings, LocalizeSettings, RadioEvent, TagEngine, TagSettings
+from uwbloc.core.tdoa_engines import TagNode, TdoaAnchorEngine, TdoaAnchorSettings, TdoaTagSettings
 from uwbloc.protocol import (PAN_ID, PARAM_TAG_RANGING_GAP_US, PARAM_TAG_REPLY_TIMEOUT_US, PARAM_TAG_STALE_US,
-                             AppType, PollKind, anchor_address, tag_address)
+                             TICK_HZ, AppType, PollKind, anchor_address, tag_address)
 
 from .attitude import AttitudeModel, OnboardAttitude, true_attitude
 from .channel import NodeErrors
 from .clock import WRAP, DeviceClock
 from .events import EventLoop
+from .hosts import HostThreads
 from .medium import Medium, RadioModel, RadioNode
 from .trajectory import Trajectory, TrajectoryConfig
 
@@ -63,6 +65,18 @@ class TagFirmware:
 
 
 RADIO_ADDRESS_MAX = (1 << 40) - 1
+MODES = ("twr", "tdoa")
+# dw1000.c refuses a delayed transmission less than this ahead of its clock (DW1000_TX_MIN_LEAD_US)
+DW1000_TX_MIN_LEAD_US = 155
+
+
+@dataclass(frozen=True)
+class TdoaRoom:
+    """The TDoA anchors' cycle (`tdoa:` in a scenario; docs/tdoa.md): slot_count slots of
+    slot_us each, anchor k of the ascending ids in slot k. The anchor image's build options
+    SLOTS and SLOT_US (and SLOT) set the same on hardware; 1000 us is its default."""
+    slot_us: int = 1000
+    slot_count: int = 0   # 0: one slot per anchor
 
 
 @dataclass(frozen=True)
@@ -91,6 +105,8 @@ class ArenaConfig:
     anchor_changes: tuple[AnchorChange, ...] = ()
     seed: int = 1
     hardware_seed: int | None = None  # the devices' clocks and antenna delays (None: from seed)
+    mode: str = "twr"                 # twr: anchors answer PINGs; tdoa: anchors broadcast, the decks listen
+    tdoa: TdoaRoom = field(default_factory=TdoaRoom)
 
     @property
     def crazyflies(self) -> tuple[TagSpec, ...]:
@@ -124,18 +140,26 @@ class SimCrazyflie:
         arena.register_errors(self.node, is_tag=True)
         fw = cfg.firmware
         # The deck subtracts the nominal antenna delays in software; deviations stay as bias.
-        self.engine = TagEngine(self.node, TagSettings(
+        twr = TagSettings(
             pan_id=PAN_ID, address=address, anchor_ids=cfg.anchors.ids,
             reply_timeout_us=fw.reply_timeout_us, antenna_delay_ticks=2 * model.antenna_delay_ticks,
             ranging_gap_us=fw.ranging_gap_us, threshold_mm=fw.threshold_mm, rho_permille=fw.rho_permille,
-            stale_us=fw.stale_us))
-        self.node.engine = self.engine
-        self._table = self.engine.ctx.table  # a view into the engine's struct, read after every event
-        self.node.on_delivered = self._log_ranging
+            stale_us=fw.stale_us)
         self.attitude = OnboardAttitude(self.trajectory, cfg.attitude, arena.rng)
         self.rangings: list[Ranging] = []
         self.on_ranging: Callable[[Ranging], None] | None = None
         self._seq = 0
+        self.tag_node: TagNode | None = None
+        if cfg.mode == "tdoa":
+            # The deck app's radio side (tag_node.c): the TWR tag at power-on, the TDoA listener
+            # once its host's app_config_set says so (TdoaPipeline does).
+            self.tag_node = TagNode(self.node, twr, TdoaTagSettings(pan_id=PAN_ID))
+            self.node.engine = self.tag_node
+            return
+        self.engine = TagEngine(self.node, twr)
+        self.node.engine = self.engine
+        self._table = self.engine.ctx.table  # a view into the engine's struct, read after every event
+        self.node.on_delivered = self._log_ranging
 
     def _log_ranging(self) -> None:
         # The radio's frame filter is off (dw1000.h): a tag listening for the slot schedule
@@ -154,9 +178,25 @@ class SimCrazyflie:
         t = self.arena.loop.now
         # The deck reads its attitude estimator only when it is asked for it.
         asks_attitude = request[:2] == _ATTITUDE_POLL
-        reply = self.engine.handle_app(request, round(t * 1e6), self.attitude.sample(t) if asks_attitude else None)
+        attitude = self.attitude.sample(t) if asks_attitude else None
+        if self.tag_node is not None:
+            return self._handle_node(request, round(t * 1e6), attitude)
+        reply = self.engine.handle_app(request, round(t * 1e6), attitude)
         if request[:1] == bytes([_CONFIG_SET]):  # as the deck app: the engine re-plans at once
             self.node.deliver(RadioEvent.TIMEOUT)
+        return reply
+
+    def _handle_node(self, request: bytes, now_us: int, attitude: tuple[int, int, float, float, float] | None) -> bytes:
+        assert self.tag_node is not None
+        node = self.node
+        was_on = node.state.rx_enabled
+        reply = self.tag_node.handle_app(request, now_us, attitude)
+        if request[:1] == bytes([_CONFIG_SET]):
+            # A new mode restarted the radio inside the request (tag_node_handle), as the deck
+            # app does; the node's timer follows the engine's new deadline.
+            if node.state.rx_enabled and not was_on:
+                node.rx_on_since = self.arena.loop.now
+            node.deliver(RadioEvent.TIMEOUT)
         return reply
 
     def truth(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
@@ -175,23 +215,42 @@ class Arena:
         # same hardware); else drawn first from the run's own generator.
         self._hardware_rng = random.Random(cfg.hardware_seed) if cfg.hardware_seed is not None else self.rng
         self.loop = EventLoop()
+        self.hosts: HostThreads | None = None  # hosts running side by side (sim_session, TDoA)
         self.medium = Medium(self.loop, cfg.radio, self.rng)
         self.anchors: dict[int, RadioNode] = {}
         self.anchor_engines: dict[int, AnchorEngine] = {}
+        self.tdoa_anchors: dict[int, TdoaAnchorEngine] = {}
+        # Self-localization (crazyflie=False) runs the anchors' TWR role: a TDoA room is
+        # calibrated before its anchors are switched to broadcasting.
+        tdoa = cfg.mode == "tdoa" and crazyflie
+        slot_count = cfg.tdoa.slot_count or len(cfg.anchors.ids)
+        slots = {aid: k for k, aid in enumerate(sorted(cfg.anchors.ids))}
         for aid, pos in zip(cfg.anchors.ids, cfg.anchors.positions):
             p = (float(pos[0]), float(pos[1]), float(pos[2]))
             node = RadioNode(self.medium, f"anchor {aid}", anchor_address(aid), PAN_ID, self._clock(),
                              self._anchor_place(aid, anchor_address(aid), p),
                              *self._delays())
-            # In self-localization an anchor ranges the others as the deck does: the nominal
-            # antenna delays subtracted in software.
-            engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, anchor_id=aid, localize=LocalizeSettings(
-                antenna_delay_ticks=2 * cfg.radio.antenna_delay_ticks)))
-            node.engine = engine
+            if tdoa:
+                # The anchor image's TDoA role: the DW1000's antenna-delay registers hold the
+                # nominal delays (dw1000.c's default), so its stamps are compensated.
+                node.programmed_delay = cfg.radio.antenna_delay_ticks
+                node.delayed_tx = True
+                node.state.tx_min_lead = round(DW1000_TX_MIN_LEAD_US * 1e-6 * TICK_HZ)
+                tdoa_engine = TdoaAnchorEngine(node, TdoaAnchorSettings(
+                    pan_id=PAN_ID, address=anchor_address(aid), anchor_id=aid, slot=slots[aid], slot_count=slot_count,
+                    slot_us=cfg.tdoa.slot_us))
+                node.engine = tdoa_engine
+                self.tdoa_anchors[aid] = tdoa_engine
+            else:
+                # In self-localization an anchor ranges the others as the deck does: the nominal
+                # antenna delays subtracted in software.
+                engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, anchor_id=aid, localize=LocalizeSettings(
+                    antenna_delay_ticks=2 * cfg.radio.antenna_delay_ticks)))
+                node.engine = engine
+                self.anchor_engines[aid] = engine
             self.register_errors(node, is_tag=False)
             self.medium.add(node)
             self.anchors[aid] = node
-            self.anchor_engines[aid] = engine
         self.crazyflies: list[SimCrazyflie] = []
         for spec in cfg.crazyflies if crazyflie else ():
             cf = SimCrazyflie(self, cfg, spec, self._clock(), self._delays())
@@ -265,6 +324,10 @@ class Arena:
         self.anchors[arg[0]].power(arg[1])
 
     def run_until(self, t: float, stop: Callable[[], bool] | None = None) -> bool:
+        """Run the room to t (or until stop holds after an event). Called by a host of
+        `hosts` (HostThreads), it waits its turn instead: the hosts run side by side."""
+        if self.hosts is not None and self.hosts.in_host():
+            return self.hosts.wait(t, stop)
         return self.loop.run_until(t, stop)
 
     @property

@@ -18,3 +18,12 @@ class DeviceClock:
         """Counter value at true time t (s). Float seconds resolve 1e-15 s at t = 60 s, well
         below one tick (1.565e-11 s)."""
         return int(self.offset_ticks + t * TICK_HZ * (1.0 + self.drift_ppm * 1e-6)) % WRAP
+
+    def time_of(self, ticks40: int, after: float) -> float:
+        """The first true time (s) after `after` at which the counter reaches ticks40 (a
+        delayed transmission's start): the counter's fraction at `after` is kept, so the
+        answer is exact to a thousandth of a tick at a minute."""
+        rate = TICK_HZ * (1.0 + self.drift_ppm * 1e-6)
+        unwrapped = self.offset_ticks + after * rate
+        lead = (ticks40 - int(unwrapped)) % WRAP
+        return (int(unwrapped) + lead - self.offset_ticks) / rate

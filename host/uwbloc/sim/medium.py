@@ -116,6 +116,8 @@ class RadioNode(CRadio):
         self.on_delivered: Callable[[], None] | None = None  # observer, after each engine call
         self.hears_all = False   # frames for other nodes reach this one too (a listening tag)
         self.powered = True
+        self.delayed_tx = False  # the engine may call tx_start_at (a TDoA anchor): see deliver
+        self.power_cycles = 0
         self.rx_on_since = 0.0
         self._timer_at: int | None = None  # µs of the pending timer event
         self._timer_gen = 0
@@ -133,13 +135,24 @@ class RadioNode(CRadio):
             return
         st = self.state
         was_on = st.rx_enabled
-        now = self.medium.loop.now
+        medium = self.medium
+        now = medium.loop.now
+        if self.delayed_tx:
+            # The radio's clock as the driver reads it when the engine asks for a delayed
+            # transmission: after the microcontroller's latency (a start closer than the radio's
+            # minimum lead, or past, is refused in sim_radio_tx_start_at as dw1000.c refuses it).
+            latency = medium.mcu_latency_s()
+            st.now_ts = self.clock.ticks(now + latency)
         deadline = self.engine.on_event(event, round(now * 1e6))  # type: ignore[attr-defined]
         if st.tx_pending:
             st.tx_pending = 0
             st.busy = 1
             frame = ffi.buffer(st.tx_buf, st.tx_len)[:]
-            self.medium.transmit(self, frame, now + self.medium.mcu_latency_s(), bool(st.tx_flags & RX_AFTER))
+            rx_after = bool(st.tx_flags & RX_AFTER)
+            if self.delayed_tx and st.tx_delayed:
+                medium.transmit_at(self, frame, int(st.tx_at), rx_after)
+            else:
+                medium.transmit(self, frame, now + (latency if self.delayed_tx else medium.mcu_latency_s()), rx_after)
         elif st.rx_enabled and not was_on:
             self.rx_on_since = now
         if self.on_delivered is not None:
@@ -172,6 +185,7 @@ class RadioNode(CRadio):
         if on == self.powered:
             return
         self.powered = on
+        self.power_cycles += 1
         st = self.state
         st.rx_enabled = st.tx_pending = 0
         st.busy = 0 if on else 1
@@ -304,13 +318,28 @@ class Medium:
             return bytes(corrupted)
         return on_air
 
-    def transmit(self, src: RadioNode, frame: bytes, t_start: float, rx_after: bool) -> None:
+    def transmit_at(self, src: RadioNode, frame: bytes, tx_at: int, rx_after: bool) -> None:
+        """A delayed transmission (the radio ops' tx_start_at, already checked for lateness):
+        the digital RMARKER at device time tx_at (on the 512-tick grid) of the sender's clock,
+        so the preamble starts one RMARKER offset earlier; the TX stamp is tx_at plus the
+        programmed antenna delay, as the DW1000 reports it."""
+        t_rmarker = src.clock.time_of(tx_at, self.loop.now)
+        tx_ts = (tx_at + src.programmed_delay) % WRAP
+        self.loop.at(t_rmarker - self._rmarker_s, self._start_delayed, (src, src.power_cycles, frame, tx_ts, rx_after))
+
+    def _start_delayed(self, arg: tuple[RadioNode, int, bytes, int, bool]) -> None:
+        src, cycles, frame, tx_ts, rx_after = arg
+        if src.power_cycles != cycles:  # switched off while waiting: the frame never left
+            return
+        self.transmit(src, frame, self.loop.now, rx_after, tx_ts)
+
+    def transmit(self, src: RadioNode, frame: bytes, t_start: float, rx_after: bool, tx_ts: int | None = None) -> None:
         on_air = fcs_append(frame)
         duration = self._air_time.get(len(on_air))
         if duration is None:
             duration = self._air_time[len(on_air)] = self.model.phy.air_time_s(len(on_air))
         t_rmarker = t_start + self._rmarker_s
-        src.state.tx_ts = (src.clock.ticks(t_rmarker) + src.programmed_delay) % WRAP
+        src.state.tx_ts = (src.clock.ticks(t_rmarker) + src.programmed_delay) % WRAP if tx_ts is None else tx_ts
         t_end = t_start + duration
         self.frames_on_air += 1
         self.air_log.append((t_start, t_end))
