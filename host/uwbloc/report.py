@@ -164,6 +164,10 @@ def _ms(x: float | None) -> float | None:
     return None if x is None else x * 1e3
 
 
+def _mm(x: float) -> str:
+    return f"{x * 1000:.1f}"
+
+
 def _cm(x: float | None) -> str:
     return "-" if x is None else f"{x * 100:.1f}"
 
@@ -195,6 +199,11 @@ def table(m: dict[str, Any], title: str) -> str:
     slots = m.get("slots") or {}
     if slots.get("slot_count"):
         lines.append(f"  time slot       {slots['slot']} of {slots['slot_count']}")
+    pairs = (m.get("tdoa") or {}).get("pair_error_m")
+    if pairs:
+        lines.append(f"  TDoA            {m['tdoa']['tdoa_per_s']:.0f} /s; polled pair means against truth: rms "
+                     f"{_mm(pairs['rms'])} mm, mean {_mm(pairs['mean'])}, worst {_mm(pairs['max_abs'])} mm "
+                     f"({pairs['means']} means)")
     if m.get("anchors"):
         lines.append("  anchor  success  bad readings  corrected  bias cm  std cm  nlos %   learnt bias cm")
         for aid, a in m["anchors"].items():
@@ -220,6 +229,11 @@ def _arena_lines(m: dict[str, Any]) -> list[str]:
         lines.append(f"  air             busy {air['overall'] * 100:.1f}% (peak second {air['peak'] * 100:.1f}%)  "
                      f"frames {frames['on_air']}  collisions {frames['collisions']}  "
                      f"PINGs refused out of slot {m.get('out_of_slot', 0)}")
+    anchors = m.get("tdoa_anchors")
+    if anchors:
+        cycle = anchors["cycle"]
+        lines.append(f"  TDoA anchors    {anchors['packets_per_s']:.0f} packets/s in {cycle['slot_count']} slots of "
+                     f"{cycle['slot_us']} us; late slots {anchors['late']}, TX errors {anchors['tx_errors']}")
     if m.get("sim_speed_x") is not None:
         lines.append(f"  simulation      {m['sim_speed_x']:.1f}x real time")
     return lines
@@ -227,18 +241,24 @@ def _arena_lines(m: dict[str, Any]) -> list[str]:
 
 def tags_table(m: dict[str, Any], title: str) -> str:
     """Several Crazyflies: one line each (docs/metrics.md `tags`), then the arena's air."""
-    lines = [title, "  tag           slot   rmse 3d  p95    bound   updates/s  fresh/s  rangings/s  success",
-             "                       cm       cm     cm"]
+    tdoa = m.get("mode") == "tdoa"
+    lines = [title, "  tag           slot   rmse 3d  p95    bound   updates/s  fresh/s  "
+             + ("TDoA/s  pair rms" if tdoa else "rangings/s  success"),
+             "                       cm       cm     cm" + ("                                 cm" if tdoa else "")]
     span = max(float(m.get("duration_s") or 0.0), 1e-9)
     for name, t in (m.get("tags") or {}).items():
         slots = t.get("slots") or {}
         slot = f"{slots['slot']}/{slots['slot_count']}" if slots.get("slot_count") else "-"
         r, b = t.get("rmse_m") or {}, t.get("crlb_rmse_m") or {}
+        line = (f"  {name:<12}  {slot:>5}  {_cm(r.get('3d')):>7}  {_cm(t.get('p95_m')):>5}  {_cm(b.get('3d')):>6}"
+                f"  {t.get('update_rate_hz', 0.0):>9.1f}  {t.get('fresh_update_rate_hz', 0.0):>7.1f}")
+        if "tdoa" in t:  # a listening Crazyflie: its TDoA rate, its polled pairs against the truth
+            pair = (t["tdoa"].get("pair_error_m") or {}).get("rms")
+            lines.append(line + f"  {t['tdoa']['tdoa_per_s']:>6.0f}  {_cm(pair):>8}")
+            continue
         good, total = t.get("good_rangings", 0), t.get("rangings", 0)
         success = f"{good / total * 100:.1f}%" if total else "-"
-        lines.append(f"  {name:<12}  {slot:>5}  {_cm(r.get('3d')):>7}  {_cm(t.get('p95_m')):>5}  {_cm(b.get('3d')):>6}"
-                     f"  {t.get('update_rate_hz', 0.0):>9.1f}  {t.get('fresh_update_rate_hz', 0.0):>7.1f}"
-                     f"  {good / span:>10.1f}  {success:>7}")
+        lines.append(line + f"  {good / span:>10.1f}  {success:>7}")
     if any("alone" in t for t in (m.get("tags") or {}).values()):
         lines.append("  alone, without slots (the room to itself):  rmse 3d cm   rangings/s   rmse here / alone")
         for name, t in m["tags"].items():

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -27,7 +28,7 @@ from uwbloc.configfile import ConfigError
 from uwbloc.estimate.types import FRESH
 from uwbloc.core.tdoa_engines import TdoaAnchorEngine, TdoaTagEngine
 from uwbloc.estimate.crlb import CrlbResult
-from uwbloc.estimate.tdoa import crlb_rmse
+from uwbloc.estimate.tdoa import TdoaBatch, crlb_rmse
 from uwbloc.pipeline.runner import HostPipeline, HostSettings, PollResult
 from uwbloc.pipeline.tdoa_runner import TdoaPipeline, TdoaPollResult
 from uwbloc.protocol import PROTO_VERSION, STATS_PER_PAGE
@@ -191,15 +192,17 @@ class TdoaTagRun:
                                      files=("estimates.csv", "truth.csv"))
             save_anchors(out / "anchors.yaml", session.host_anchors)
             self._tdoa_sink = CsvSink(out / "tdoa.csv", TDOA_HEADER)
-        start = settings.localizer.start_position_m
+        start = settings.localizer.start_position_m  # its take-off pad, when the scenario gives it
         self.pipeline = TdoaPipeline(self.transport, session.host_anchors, settings,
-                                     None if start is None else tuple(start))
+                                     None if start is None else (start[0], start[1], start[2]))
         self.pipeline.on_batch(self._count)
         self.truth = TruthCache(cf.truth)
         self.record = RunRecord()
         self.started = False
         self.fresh_poses = 0
         self.pair_counts: dict[tuple[int, int], int] = {}
+        self.pair_errors: list[float] = []   # each polled pair mean minus the truth (m)
+        self.pair_times: list[float] = []
 
     def _count(self, result: TdoaPollResult) -> None:
         b = result.batch
@@ -207,9 +210,20 @@ class TdoaTagRun:
             self.fresh_poses += 1
         for a, c, n in zip(b.anchor_a.tolist(), b.anchor_b.tolist(), b.count.tolist()):
             self.pair_counts[(a, c)] = self.pair_counts.get((a, c), 0) + n
+        self._score_pairs(b)
         if self._tdoa_sink is not None:
-            self._tdoa_sink.rows([(f"{t * 1e3:.3f}", a, c, f"{z:.4f}") for t, a, c, z in
-                                  zip(b.measured_t.tolist(), b.anchor_a.tolist(), b.anchor_b.tolist(), b.tdoa_m.tolist())])
+            self._tdoa_sink.rows([(f"{t * 1e3:.3f}", a, c, f"{z:.4f}") for t, a, c, z in zip(
+                b.measured_t.tolist(), b.anchor_a.tolist(), b.anchor_b.tolist(), b.tdoa_m.tolist())])
+
+    def _score_pairs(self, b: TdoaBatch) -> None:
+        """Each polled pair mean against the true distance difference at its time (the
+        simulator's truth: the anchors where they are, the Crazyflie's path)."""
+        anchors = self.session.arena.anchors
+        for t, a, c, z in zip(b.measured_t.tolist(), b.anchor_a.tolist(), b.anchor_b.tolist(), b.tdoa_m.tolist()):
+            p = self.cf.trajectory.position_tuple(t)
+            truth = math.dist(p, anchors[c].position(t)) - math.dist(p, anchors[a].position(t))
+            self.pair_errors.append(z - truth)
+            self.pair_times.append(t)
 
     def step(self) -> float | None:
         """One poll and its pose; the pose's time, or None when there was none."""
@@ -251,6 +265,9 @@ class TdoaTagRun:
         m["fresh_update_rate_hz"] = (self.fresh_poses - 1) / span if span > 0 and self.fresh_poses > 1 else 0.0
         node = self.cf.tag_node
         assert node is not None
+        # per anchor: what the deck's listener measured of it (its packets, TDoA, clock rate)
+        m["anchors"] = {str(v.anchor_id): {"packets": v.packets, "tdoas": v.tdoas, "clock_skew_ppb": v.skew_ppb,
+                                           "clock_ready": v.clock_ready} for v in node.tdoa_anchors()}
         engine = node.ctx.tdoa
         m["tdoa"] = {
             "tdoas": int(engine.count.tdoas),
@@ -259,8 +276,21 @@ class TdoaTagRun:
             if span > 0 else {},
             "listener": {k: int(getattr(engine.count, k)) for k in TdoaTagEngine.COUNTERS},
             "table_evicted_unread": int(engine.table.count.evicted_unread),
+            "pair_error_m": self.pair_error_metrics(),
         }
         return m
+
+
+    def pair_error_metrics(self, warmup_s: float = 0.5) -> dict[str, Any] | None:
+        """The polled pair means against truth, after the listener's first half second (its
+        clock estimates converging): bias and spread of the TDoA the host was given."""
+        t = np.asarray(self.pair_times)
+        err = np.asarray(self.pair_errors)[t >= t[0] + warmup_s] if t.size else np.zeros(0)
+        if not err.size:
+            return None
+        return {"means": int(err.size), "rms": float(np.sqrt(np.mean(err ** 2))), "mean": float(err.mean()),
+                "std": float(err.std()), "max_abs": float(np.abs(err).max()),
+                "p95_abs": float(np.quantile(np.abs(err), 0.95))}
 
 
 class SimSession:

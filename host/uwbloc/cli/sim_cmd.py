@@ -181,6 +181,7 @@ def run(args: argparse.Namespace) -> int:
     # The simulator is imported here, not at the top: `uwbloc run` on hardware builds this
     # parser too and must not load it.
     from uwbloc.scenario import SHIPPED, default_text, parse_scenario, read_scenario_mapping, set_key, shipped_name
+    from uwbloc.pipeline.runner import HostPipeline
     from uwbloc.sim_session import SimSession, compare_alone
 
     if args.print_scenario:
@@ -224,7 +225,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"set-up: anchors self-localized (uwbloc calibrate --sim), {setup['anchor_rms_m'] * 100:.1f} cm "
                   f"RMS from the room's truth; {setup['delays']}", file=sys.stderr)
         for r in session.runs:
-            r.pipeline.on_event(_named_events(r.name) if sc.multi else print_event)
+            if isinstance(r.pipeline, HostPipeline):  # the TDoA pipeline judges no anchors yet
+                r.pipeline.on_event(_named_events(r.name) if sc.multi else print_event)
         bar = Progress("sim", sc.duration_s)
 
         def progress(done_s: float, total_s: float) -> None:
@@ -236,7 +238,8 @@ def run(args: argparse.Namespace) -> int:
         compare_alone(sc, metrics)
     print(session.summary(metrics))
     write_json(args.json, metrics)
-    if args.out and not args.no_plots:  # the figures of the recording, next to it (uwbloc plot)
+    # the figures of the recording, next to it (uwbloc plot; a TDoA recording has no plots yet)
+    if args.out and not args.no_plots and sc.arena.mode != "tdoa":
         from .plot_cmd import plot_recording
         plot_recording(args.out, args.out, listing=False, quiet=args.quiet)
     return 0

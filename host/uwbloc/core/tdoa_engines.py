@@ -126,14 +126,19 @@ class TdoaTagEngine:
         return _counters(self._table.count, ("added", "evicted_unread", "latches"))
 
     def anchors(self) -> list[TdoaAnchorView]:
-        out = []
-        for i in range(lib.TDOA_TAG_MAX_ANCHORS):
-            a = self.ctx.anchor[i]
-            if a.used:
-                clock = ffi.addressof(a, "clock")
-                out.append(TdoaAnchorView(int(a.id), int(a.packets), int(a.tdoas),
-                                          int(lib.tdoa_clock_skew_ppb(clock)), bool(lib.tdoa_clock_ready(clock))))
-        return out
+        return _anchor_views(self.ctx)
+
+
+def _anchor_views(tag: Any) -> list[TdoaAnchorView]:
+    """What a listener (struct tdoa_tag) knows of each anchor it heard."""
+    out = []
+    for i in range(lib.TDOA_TAG_MAX_ANCHORS):
+        a = tag.anchor[i]
+        if a.used:
+            clock = ffi.addressof(a, "clock")
+            out.append(TdoaAnchorView(int(a.id), int(a.packets), int(a.tdoas),
+                                      int(lib.tdoa_clock_skew_ppb(clock)), bool(lib.tdoa_clock_ready(clock))))
+    return out
 
 
 class TagNode:
@@ -170,6 +175,10 @@ class TagNode:
                                 self._reply, 64, now_us, self._deadline)
         _check(n, "tag_node_handle")
         return ffi.buffer(self._reply, n)[:]
+
+    def tdoa_anchors(self) -> list[TdoaAnchorView]:
+        """What the listener knows of each anchor it heard."""
+        return _anchor_views(self.ctx.tdoa)
 
     def tdoa_add(self, anchor_a: int, anchor_b: int, tdoa_um: int, now_us: int) -> None:
         """Put one TDoA into the listener's table, as its engine does for each measurement."""

@@ -27,10 +27,15 @@ _FIX_EXTRA_STD_M = 0.03  # a fix's pairs span a poll while the tag moves
 
 
 class TdoaLocalizer:
-    def __init__(self, config: TdoaConfig, anchors: AnchorSet, start: tuple[float, float, float] | None = None) -> None:
+    def __init__(self, config: TdoaConfig, anchors: AnchorSet, start: tuple[float, float, float] | None = None,
+                 offsets_m: dict[int, float] | None = None) -> None:
+        """offsets_m: calibrated per-anchor range offsets (the host's `anchor_offsets_m`, from
+        `uwbloc calibrate`): anchor x's packets read offsets_m[x] long, so pair (a, b) is
+        corrected by offsets_m[b] - offsets_m[a] (a common offset cancels)."""
         check_geometry(anchors, solve_z=True)
         self.config = config
         self.anchors = anchors
+        self._offsets = np.array([(offsets_m or {}).get(a, 0.0) for a in anchors.ids], dtype=float)
         self.ekf = TdoaEkf(anchors.positions, config)
         self._start = None if start is None else np.asarray(start, dtype=float)
         self.last_fix_status: str | None = None
@@ -54,6 +59,7 @@ class TdoaLocalizer:
         z = np.asarray(batch.tdoa_m, dtype=float)
         mt = np.asarray(batch.measured_t, dtype=float)
         rows_a, rows_b = self._rows(batch.anchor_a), self._rows(batch.anchor_b)
+        z = z - (self._offsets[rows_b] - self._offsets[rows_a])
         usable = np.flatnonzero(np.isfinite(z) & (batch.t - mt <= cfg.max_age_s))
         r_all = noise_covariance(np.asarray(batch.anchor_a), np.asarray(batch.anchor_b), np.asarray(batch.count),
                                  cfg.tdoa_std_m, cfg.arrival_share)

@@ -48,7 +48,7 @@ class TdoaPipeline(PipelineLoop[TdoaPollResult]):
         self.settings = settings
         self.poller = TdoaPoller(transport, settings.poll)
         super().__init__(self.poller)
-        self.localizer = TdoaLocalizer(settings.localizer.tdoa, anchors, start)
+        self.localizer = TdoaLocalizer(settings.localizer.tdoa, anchors, start, settings.localizer.anchor_offsets_m)
         self._configure_deck = configure
         self._opened = False
         self._restored = 0
