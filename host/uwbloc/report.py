@@ -204,7 +204,11 @@ def table(m: dict[str, Any], title: str) -> str:
         lines.append(f"  TDoA            {m['tdoa']['tdoa_per_s']:.0f} /s; polled pair means against truth: rms "
                      f"{_mm(pairs['rms'])} mm, mean {_mm(pairs['mean'])}, worst {_mm(pairs['max_abs'])} mm "
                      f"({pairs['means']} means)")
-    if m.get("anchors"):
+    if pairs and m.get("anchors"):  # a listener's view of each anchor
+        lines.append("  anchor  packets  TDoA    clock ppm (against the deck's)")
+        for aid, a in sorted(m["anchors"].items(), key=lambda kv: int(kv[0])):
+            lines.append(f"  {aid:>6}  {a['packets']:>7}  {a['tdoas']:>6}  {a['clock_skew_ppb'] / 1000:+9.3f}")
+    elif m.get("anchors"):
         lines.append("  anchor  success  bad readings  corrected  bias cm  std cm  nlos %   learnt bias cm")
         for aid, a in m["anchors"].items():
             sr = a.get("success_rate")

@@ -33,7 +33,8 @@ def add_parser(sub: Any) -> None:
                                    "1 m); --scenario ideal: the ideal world for maths checks.")
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (see --print-scenario), or a shipped one by "
                                                       "name: default, ideal (no radio errors, the true anchors), "
-                                                      "classroom (four Crazyflies in time slots)")
+                                                      "classroom (four Crazyflies in time slots), "
+                                                      "tdoa_classroom (ten listening to TDoA anchors)")
     p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
     p.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
     p.add_argument("--seeds", metavar="LIST", help="fly once per seed (e.g. 1-10 or 1,3,5) and print one line each "
@@ -43,7 +44,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--slots", type=int, metavar="M", help="TWR time slots for every Crazyflie's host (overrides "
                                                           "host.slots; 0: none, the Crazyflies range at will)")
     p.add_argument("--alone", action="store_true", help="with `tags:`: also fly each Crazyflie with the room to "
-                                                        "itself, without slots, and report its accuracy against that")
+                                                        "itself, without slots (ranging, also in a TDoA room), and "
+                                                        "report its accuracy against that")
     p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
     p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
     p.add_argument("--anchors", metavar="FILE", help="anchors file the host uses (e.g. from `uwbloc calibrate`); "
