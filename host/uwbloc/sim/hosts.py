@@ -1,110 +1,87 @@
-"""Several hosts in one simulated room, each as if it ran on its own computer: a thread per
-host, and only one of them running at a time, in simulated time.
+"""Several hosts in one simulated room, each as if it ran on its own computer: a coroutine
+(greenlet) per host, one running at a time, in simulated time.
 
 A host's code is the production pipeline: it blocks in its transport (waiting for a reply) and
 in its clock (waiting for the next poll), both of which end in `Arena.run_until`. Called from a
-host's thread, that hands control back here; the scheduler runs the arena until the earliest
-host may go on (its time has come, or its wait condition holds after an event) and resumes that
-host alone. So ten hosts' round trips overlap in simulated time as ten computers' would, instead
-of queueing behind each other, and a run stays deterministic: the order is fixed by simulated
-time and by the hosts' order on ties.
+host, that hands control back here; the scheduler runs the arena until the earliest host may go
+on (its time has come, or its wait condition holds after an event) and resumes that host alone.
+So ten hosts' round trips overlap in simulated time as ten computers' would, instead of queueing
+behind each other, and a run stays deterministic: the order is fixed by simulated time and by
+the hosts' order on ties. Greenlets, not threads: a switch costs a microsecond and never waits
+for the operating system to schedule a thread (hundreds of microseconds on a busy machine).
 """
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+
+import greenlet
 
 from .events import EventLoop
 
 Stop = Callable[[], bool] | None
 
 
-class _Aborted(Exception):
-    """Raised in a host's thread when the run ends early (another host failed)."""
-
-
 @dataclass
 class _Host:
-    body: Callable[[], None]
-    go: threading.Semaphore
+    coroutine: greenlet.greenlet
     until: float = 0.0
     stop: Stop = None
-    result: bool = False
+    started: bool = False
     done: bool = False
-    error: BaseException | None = None
 
 
 class HostThreads:
     def __init__(self, loop: EventLoop) -> None:
         self.loop = loop
-        self._hosts: list[_Host] = []
-        self._local = threading.local()
-        self._back = threading.Semaphore(0)
-        self._aborted = False
+        self._hosts: dict[greenlet.greenlet, _Host] = {}
+        self._scheduler: greenlet.greenlet | None = None
 
     def in_host(self) -> bool:
-        """Whether the calling thread is one of the hosts (its waits go through wait())."""
-        return getattr(self._local, "host", None) is not None
+        """Whether the caller is one of the hosts (its waits go through wait())."""
+        return greenlet.getcurrent() in self._hosts
 
     def wait(self, until: float, stop: Stop) -> bool:
         """A host's `run_until`: give way until `until`, or until `stop` holds after an event
         (True then, as EventLoop.run_until)."""
-        host: _Host = self._local.host
+        host = self._hosts[greenlet.getcurrent()]
         host.until, host.stop = until, stop
-        self._back.release()
-        host.go.acquire()
-        if self._aborted:
-            raise _Aborted
-        return host.result
-
-    def _main(self, host: _Host) -> None:
-        self._local.host = host
-        host.go.acquire()
-        try:
-            if not self._aborted:
-                host.body()
-        except _Aborted:
-            pass
-        except BaseException as e:  # handed to run(), which raises it in the caller's thread
-            host.error = e
-        host.done = True
-        self._back.release()
+        assert self._scheduler is not None
+        return bool(self._scheduler.switch())
 
     def run(self, bodies: list[Callable[[], None]]) -> None:
-        """Run every host's body to its end (each starts as if waiting until now)."""
-        hosts = [_Host(b, threading.Semaphore(0), until=self.loop.now) for b in bodies]
-        self._hosts = hosts
-        threads = [threading.Thread(target=self._main, args=(h,), daemon=True) for h in hosts]
-        for t in threads:
-            t.start()
+        """Run every host's body to its end (each starts as if waiting until now). An exception
+        in one ends the run: the others are stopped (GreenletExit at their wait) and it is
+        raised here."""
+        self._scheduler = greenlet.getcurrent()
+        hosts = [_Host(greenlet.greenlet(body), until=self.loop.now) for body in bodies]
+        self._hosts = {h.coroutine: h for h in hosts}
         try:
             while True:
                 live = [h for h in hosts if not h.done]
                 if not live:
                     break
-                host = self._next(live)
-                host.go.release()
-                self._back.acquire()
-                if host.error is not None:
-                    raise host.error
+                host, result = self._next(live)
+                if host.started:
+                    host.coroutine.switch(result)
+                else:  # its body starts
+                    host.started = True
+                    host.coroutine.switch()
+                host.done = host.coroutine.dead
         finally:
-            self._aborted = True
             for h in hosts:
-                if not h.done:
-                    h.go.release()
-            for t in threads:
-                t.join(timeout=5.0)
+                if not h.coroutine.dead:
+                    h.coroutine.throw(greenlet.GreenletExit)
+            self._hosts = {}
 
-    def _next(self, live: list[_Host]) -> _Host:
-        """Run the arena until one host may go on; that host (the first one on a tie)."""
+    def _next(self, live: list[_Host]) -> tuple[_Host, bool]:
+        """Run the arena until one host may go on: that host (the first one on a tie) and
+        whether its condition fired."""
         until = min(h.until for h in live)
         stops = [h.stop for h in live if h.stop is not None]
         fired = self.loop.run_until(until, (lambda: any(s() for s in stops)) if stops else None)
-        for h in live:
-            if fired and h.stop is not None and h.stop():
-                h.result = True
-                return h
-        host = next(h for h in live if h.until <= self.loop.now)
-        host.result = False
-        return host
+        if fired:
+            for h in live:
+                if h.stop is not None and h.stop():
+                    return h, True
+        return next(h for h in live if h.until <= self.loop.now), False
