@@ -37,7 +37,7 @@ from uwbloc.report import RunRecord, pipeline_metrics, slot_metrics, table, tags
 from uwbloc.scenario import Scenario
 from uwbloc.sim.airtime import airtime_use
 from uwbloc.sim.arena import Arena, Ranging, SimCrazyflie
-from uwbloc.sim.hosts import HostThreads
+from uwbloc.sim.hosts import HostCoroutines
 from uwbloc.sim.link import SimTransport
 from uwbloc.sim_setup import host_anchors as host_anchors_from_setup
 from uwbloc.truth import TruthCache
@@ -386,7 +386,7 @@ class SimSession:
         return metrics
 
     def _run_side_by_side(self, starts: list[float], progress: Callable[[float, float], None] | None) -> None:
-        """Every host in its own thread (sim/hosts.py), as on separate computers: ten hosts'
+        """Every host a coroutine of its own (sim/hosts.py), as on separate computers: ten hosts'
         round trips overlap instead of queueing behind each other in one loop."""
         sc = self.scenario
         t_end = self.t_end = min(starts) + sc.duration_s
@@ -402,7 +402,7 @@ class SimSession:
                 if t is not None and progress is not None:
                     progress(t, sc.duration_s)
 
-        self.arena.hosts = HostThreads(self.arena.loop)
+        self.arena.hosts = HostCoroutines(self.arena.loop)
         try:
             self.arena.hosts.run([functools.partial(host, r, s) for r, s in zip(self.runs, starts)])
         finally:

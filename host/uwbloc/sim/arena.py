@@ -20,7 +20,7 @@ from .attitude import AttitudeModel, OnboardAttitude, true_attitude
 from .channel import NodeErrors
 from .clock import WRAP, DeviceClock
 from .events import EventLoop
-from .hosts import HostThreads
+from .hosts import HostCoroutines
 from .medium import Medium, RadioModel, RadioNode
 from .trajectory import Trajectory, TrajectoryConfig
 
@@ -215,7 +215,7 @@ class Arena:
         # same hardware); else drawn first from the run's own generator.
         self._hardware_rng = random.Random(cfg.hardware_seed) if cfg.hardware_seed is not None else self.rng
         self.loop = EventLoop()
-        self.hosts: HostThreads | None = None  # hosts running side by side (sim_session, TDoA)
+        self.hosts: HostCoroutines | None = None  # hosts running side by side (sim_session, TDoA)
         self.medium = Medium(self.loop, cfg.radio, self.rng)
         self.anchors: dict[int, RadioNode] = {}
         self.anchor_engines: dict[int, AnchorEngine] = {}
@@ -325,7 +325,7 @@ class Arena:
 
     def run_until(self, t: float, stop: Callable[[], bool] | None = None) -> bool:
         """Run the room to t (or until stop holds after an event). Called by a host of
-        `hosts` (HostThreads), it waits its turn instead: the hosts run side by side."""
+        `hosts` (HostCoroutines), it waits its turn instead: the hosts run side by side."""
         if self.hosts is not None and self.hosts.in_host():
             return self.hosts.wait(t, stop)
         return self.loop.run_until(t, stop)

@@ -31,7 +31,7 @@ class _Host:
     done: bool = False
 
 
-class HostThreads:
+class HostCoroutines:
     def __init__(self, loop: EventLoop) -> None:
         self.loop = loop
         self._hosts: dict[greenlet.greenlet, _Host] = {}
