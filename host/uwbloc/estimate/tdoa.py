@@ -72,17 +72,14 @@ def noise_covariance(anchor_a: np.ndarray, anchor_b: np.ndarray, count: np.ndarr
     r = np.diag(var / n_)
     if share > 0 and len(a) > 1:
         # The tag's receive error of anchor x's packet enters d(b) - d(a) with +1 when x = b
-        # and -1 when x = a, whichever of the two was the newer packet (incidence matrix m);
-        # two pairs with an anchor in common share its packets, min(count) of them.
-        ids, inv = np.unique(np.r_[a, b], return_inverse=True)
-        m = np.zeros((len(a), len(ids)))
-        rows = np.arange(len(a))
-        m[rows, inv[len(a):]] += 1.0
-        m[rows, inv[:len(a)]] -= 1.0
-        common = m @ m.T
+        # and -1 when x = a, whichever of the two was the newer packet (incidence m: +1 at b,
+        # -1 at a); two pairs with an anchor in common share its packets, min(count) of them.
+        # m m' compares the pairs' ends directly: [b=b'] - [b=a'] - [a=b'] + [a=a'].
+        a_, b_ = a[:, None], b[:, None]
+        common = (b_ == b).astype(float) - (b_ == a) - (a_ == b) + (a_ == a)
         np.fill_diagonal(common, 0.0)
-        sd = np.sqrt(var)
-        r += share * common * np.outer(sd, sd) * np.minimum.outer(n_, n_) / np.outer(n_, n_)
+        sdn = np.sqrt(var) / n_
+        r += share * common * np.outer(sdn, sdn) * np.minimum.outer(n_, n_)
     return r
 
 
