@@ -29,6 +29,7 @@ from uwbloc.estimate.types import FRESH
 from uwbloc.core.tdoa_engines import TdoaAnchorEngine, TdoaTagEngine
 from uwbloc.estimate.crlb import CrlbResult
 from uwbloc.estimate.tdoa import TdoaBatch, crlb_rmse
+from uwbloc.pipeline.pose import Pose
 from uwbloc.pipeline.runner import HostPipeline, HostSettings, PollResult
 from uwbloc.pipeline.tdoa_runner import TdoaPipeline, TdoaPollResult
 from uwbloc.protocol import PROTO_VERSION, STATS_PER_PAGE
@@ -43,8 +44,37 @@ from uwbloc.sim_setup import host_anchors as host_anchors_from_setup
 from uwbloc.truth import TruthCache
 
 
-class TagRun:
+class _ScoredRun:
+    """A Crazyflie's host side as the session drives it: one poll at a time, each pose scored
+    against the simulator's truth and recorded."""
+
+    pipeline: HostPipeline | TdoaPipeline
+    recorder: Recorder | None
+    truth: TruthCache
+    record: RunRecord
+
+    def step(self) -> float | None:
+        """One poll and its pose; the pose's time, or None when there was none."""
+        self.pipeline.poller.wait_next()
+        pose = self.pipeline.step()
+        if pose is None:
+            return None
+        pos, att = self.truth.at(pose.t)
+        self.record.add(pose.t, pose.position, pose.status, pos, pose.covariance)
+        if self.recorder is not None:
+            self._record_estimate(pose)
+            self.recorder.row("truth.csv", (f"{pose.t * 1e3:.3f}", *(f"{x:.5f}" for x in pos),
+                                            *(f"{x:.4f}" for x in att)))
+        return pose.t
+
+    def _record_estimate(self, pose: Pose) -> None:
+        """The range pipeline records its own estimates (HostPipeline's recorder)."""
+
+
+class TagRun(_ScoredRun):
     """One Crazyflie's host side: its link, its pipeline, what it scored and recorded."""
+
+    pipeline: HostPipeline
 
     def __init__(self, session: SimSession, cf: SimCrazyflie, settings: HostSettings, seed: int,
                  out: Path | None) -> None:
@@ -77,18 +107,6 @@ class TagRun:
         if result.pose is not None and bool((result.batch.flags & FRESH).any()):
             self.fresh_poses += 1
 
-    def step(self) -> float | None:
-        """One poll and its pose; the pose's time, or None when there was none."""
-        self.pipeline.poller.wait_next()
-        pose = self.pipeline.step()
-        if pose is None:
-            return None
-        pos, att = self.truth.at(pose.t)
-        self.record.add(pose.t, pose.position, pose.status, pos, pose.covariance)
-        if self.recorder is not None:
-            self.recorder.row("truth.csv", (f"{pose.t * 1e3:.3f}", *(f"{x:.5f}" for x in pos),
-                                            *(f"{x:.4f}" for x in att)))
-        return pose.t
 
     def anchor_stats(self) -> dict[str, Any]:
         """Per anchor: the deck's counters, and the error of its readings against truth."""
@@ -171,10 +189,12 @@ class TagRun:
                 "error_deg": error, "note": ym.note}
 
 
-class TdoaTagRun:
+class TdoaTagRun(_ScoredRun):
     """One listening Crazyflie's host side (scenario `mode: tdoa`): its link, a TdoaPipeline that
     switches its deck to listening and polls the TDoA pages, what it scored and recorded
     (estimates.csv, truth.csv, and tdoa.csv: the polled pair means, `replay --tdoa`'s format)."""
+
+    pipeline: TdoaPipeline
 
     def __init__(self, session: SimSession, cf: SimCrazyflie, settings: HostSettings, seed: int,
                  out: Path | None) -> None:
@@ -225,19 +245,9 @@ class TdoaTagRun:
             self.pair_errors.append(z - truth)
             self.pair_times.append(t)
 
-    def step(self) -> float | None:
-        """One poll and its pose; the pose's time, or None when there was none."""
-        self.pipeline.poller.wait_next()
-        pose = self.pipeline.step()
-        if pose is None:
-            return None
-        pos, att = self.truth.at(pose.t)
-        self.record.add(pose.t, pose.position, pose.status, pos, pose.covariance)
-        if self.recorder is not None:
-            t_ms = f"{pose.t * 1e3:.3f}"
-            self.recorder.row("estimates.csv", (t_ms, *(f"{x:.5f}" for x in pose.position)))
-            self.recorder.row("truth.csv", (t_ms, *(f"{x:.5f}" for x in pos), *(f"{x:.4f}" for x in att)))
-        return pose.t
+    def _record_estimate(self, pose: Pose) -> None:
+        assert self.recorder is not None
+        self.recorder.row("estimates.csv", (f"{pose.t * 1e3:.3f}", *(f"{x:.5f}" for x in pose.position)))
 
     def close(self) -> None:
         self.pipeline.close()

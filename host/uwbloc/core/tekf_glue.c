@@ -186,6 +186,18 @@ static void tekf_drop_delayed(const struct tekf_config *c, const int *ra, const 
 	}
 }
 
+/* out = a b (b_transposed 0) or a b' (1), 6 x 6, row-major. */
+static void tekf_mul6(const double *a, const double *b, int b_transposed, double *out)
+{
+	for (int i = 0; i < TEKF_N; i++)
+		for (int j = 0; j < TEKF_N; j++) {
+			double v = 0.0;
+			for (int k = 0; k < TEKF_N; k++)
+				v += a[i * TEKF_N + k] * (b_transposed ? b[j * TEKF_N + k] : b[k * TEKF_N + j]);
+			out[i * TEKF_N + j] = v;
+		}
+}
+
 /* One poll: pairs (rows into the anchors) at time offsets dt from the state's time, with their
  * covariance r (n x n). use[] out: the pairs accepted; resid[] out: z - h after the update.
  * Returns how many were accepted, or -1 when a matrix was not positive definite (no update). */
@@ -248,20 +260,8 @@ int tekf_update(const struct tekf_config *c, double *x, double *p, const int *ra
 					v -= kt[a][i] * hm[idx[a] * TEKF_N + j];
 				ikh[i][j] = v;
 			}
-		for (int i = 0; i < TEKF_N; i++)
-			for (int j = 0; j < TEKF_N; j++) {
-				double v = 0.0;
-				for (int k = 0; k < TEKF_N; k++)
-					v += ikh[i][k] * p[k * TEKF_N + j];
-				tmp[i][j] = v;
-			}
-		for (int i = 0; i < TEKF_N; i++)
-			for (int j = 0; j < TEKF_N; j++) {
-				double v = 0.0;
-				for (int k = 0; k < TEKF_N; k++)
-					v += tmp[i][k] * ikh[j][k];
-				pn[i][j] = v;
-			}
+		tekf_mul6(&ikh[0][0], p, 0, &tmp[0][0]);
+		tekf_mul6(&tmp[0][0], &ikh[0][0], 1, &pn[0][0]);
 		double kr[TEKF_N][TEKF_MAX_PAIRS];
 		for (int i = 0; i < TEKF_N; i++)
 			for (int b = 0; b < m; b++) {
