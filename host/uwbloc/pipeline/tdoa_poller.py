@@ -81,8 +81,16 @@ class TdoaPoller(PollSchedule):
                 return None
             got.append(more)
         # Each pair as of its own page's reply (the pages are answered one round trip apart).
-        rows = [(e.anchor_a, e.anchor_b, e.tdoa_mm, e.count, e.age_ms, t_rx, rtt)
-                for p, t_rx, rtt in got for e in p.entries][:first[0].fresh_total]
+        # A page holds as many of the latch's pairs as its own fresh_total leaves it: the deck
+        # drops a latched pair from the list when a new pair takes its place in a full table
+        # (tdoa_table.c), so later pages may count fewer, and shifted; a pair seen twice
+        # is taken once.
+        rows, seen = [], set()
+        for p, t_rx, rtt in got:
+            for e in p.entries[:max(0, min(TDOA_PER_PAGE, p.fresh_total - p.page * TDOA_PER_PAGE))]:
+                if e.count > 0 and e.anchor_a != e.anchor_b and (e.anchor_a, e.anchor_b) not in seen:
+                    seen.add((e.anchor_a, e.anchor_b))
+                    rows.append((e.anchor_a, e.anchor_b, e.tdoa_mm, e.count, e.age_ms, t_rx, rtt))
         cols = np.array(rows, dtype=float).reshape(-1, 7).T
         return TdoaSnapshot(t_sent, got[-1][1], cols[5], cols[6], first[0].latch, cols[0].astype(int),
                             cols[1].astype(int), cols[2] * 1e-3, cols[3].astype(int), cols[4] * 1e-3)

@@ -102,6 +102,7 @@ class TdoaPipeline(PipelineLoop[TdoaPollResult]):
             # reading from before it (as HostPipeline does: a simulated clock stands still).
             newest = float(batch.measured_t.max()) if len(batch) else snap.t_received
             pose = Pose(t=est.t, position=est.position, velocity=est.velocity, roll_deg=None, pitch_deg=None,
-                        yaw_deg=None, status=est.status, latency_s=t_ready - newest + processing)
+                        yaw_deg=None, status=est.status, latency_s=t_ready - newest + processing,
+                        covariance=est.covariance)
         self._deliver(lambda: TdoaPollResult(batch, est, pose), pose, processing)
         return pose
