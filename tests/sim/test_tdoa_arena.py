@@ -128,6 +128,8 @@ def test_sim_command_flies_a_tdoa_room_and_reports_each_crazyflie(tmp_path: Path
     scenario = tmp_path / "room.yaml"
     scenario.write_text(yaml.safe_dump(tdoa_room(1.5, 3)))
     out = tmp_path / "m.json"
+    assert main(["sim", "--scenario", str(scenario), "--serve-udp", "0"]) == 2  # cflib's side is TWR only
+    assert "mode: tdoa" in capsys.readouterr().err
     rec = tmp_path / "rec"
     assert main(["sim", "--scenario", str(scenario), "--quiet", "--json", str(out), "--out", str(rec)]) == 0
     text = capsys.readouterr().out

@@ -216,6 +216,8 @@ def run(args: argparse.Namespace) -> int:
     if args.alone and not sc.multi:
         raise UserError("--alone compares the Crazyflies of a scenario with `tags:`; this one flies one")
     if args.serve_udp is not None:
+        if sc.arena.mode == "tdoa":  # cflib's side of the deck is its TWR engine (sim/crtp_arena.py)
+            raise UserError("--serve-udp serves a TWR room; this scenario has mode: tdoa")
         return serve_udp(sc, args.serve_udp, args.duration, args.quiet)
     host_anchors = load_anchors(args.anchors) if args.anchors else None
     bias = announce(host_anchors, args.anchors) if host_anchors is not None else None
