@@ -143,3 +143,18 @@ def test_sim_command_flies_a_tdoa_room_and_reports_each_crazyflie(tmp_path: Path
     # the recording replays through `uwbloc replay --tdoa`
     assert main(["replay", "--anchors", str(tmp_path / "rec" / "cf2" / "anchors.yaml"), "--tdoa",
                  str(tmp_path / "rec" / "cf2" / "tdoa.csv"), "--out", str(tmp_path / "est.csv")]) == 0
+
+
+def test_an_anchor_switched_off_and_on_again() -> None:
+    """Anchor 3 is off for a second: its slot stays empty, the tag bridges it (pairs 2-4), and
+    after its firmware restarts it broadcasts in its slot again."""
+    data = tdoa_room(3.0, 1)
+    data["radio"]["anchor_failures"] = [{"id": 3, "from_s": 1.0, "to_s": 2.0}]
+    session, m = fly(data)
+    t = m["tags"]["cf1"]
+    pairs = t["tdoa"]["pairs_per_s"]
+    assert "2-4" in pairs and "2-3" in pairs and "3-4" in pairs
+    assert t["update_rate_hz"] >= 60 and t["rmse_m"]["3d"] < 0.15
+    sent = session.arena.tdoa_anchors[3].counters["sent"]
+    assert 0.3 * 1000 * 3.0 / 8 < sent < 0.75 * 1000 * 3.0 / 8  # off a third of the flight, then back
+    assert m["frames"]["collisions"] <= 2 and m["tdoa_anchors"]["late"] == 0
