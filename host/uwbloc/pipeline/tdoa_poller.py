@@ -7,6 +7,7 @@ schedule (and its statistics) is the range poller's. `configure` puts the deck i
 """
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,6 +23,13 @@ _TDOA = int(AppType.TDOA)
 _PAGE_OFFSET = AppTdoa.OFFSETS["page"]
 
 
+@functools.cache
+def _request(page: int) -> bytes:
+    """The app_poll for one page: the same bytes every time (16 pages at most)."""
+    return AppPoll(what=PollKind.TDOA, page=page).encode()
+
+
+@functools.cache
 def _is_page(page: int) -> Callable[[bytes], bool]:
     """Accepts the app_tdoa reply for `page` (late replies to other pages are not it)."""
     return lambda b: len(b) > _PAGE_OFFSET and b[0] == _TDOA and b[_PAGE_OFFSET] == page
@@ -53,8 +61,7 @@ class TdoaPoller(PollSchedule):
     def _page(self, page: int) -> tuple[AppTdoa, float, float] | None:
         clock, s = self.clock, self.stats
         t_req = clock.now()
-        reply = self.transport.request(AppPoll(what=PollKind.TDOA, page=page).encode(), self.settings.timeout_s,
-                                       accept=_is_page(page))
+        reply = self.transport.request(_request(page), self.settings.timeout_s, accept=_is_page(page))
         if reply is None:
             s.timeouts += 1
             return None
