@@ -11,10 +11,12 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from uwbloc.protocol import TDOA_PER_PAGE, AppConfig, AppPoll, AppTdoa, AppType, PollKind, ProtocolError, TagMode
+from uwbloc._core import ffi, lib
+from uwbloc.protocol import TDOA_PER_PAGE, AppConfig, AppPoll, AppTdoa, AppType, PollKind, TagMode
 
 from .deck_config import configure_deck
 from .poller import PollSchedule
@@ -58,7 +60,9 @@ class TdoaPoller(PollSchedule):
         one sent (None: the deck's own) and the deck's TWR settings stay for ranging later."""
         return configure_deck(self.transport, self.settings.timeout_s * 4, TagMode.TDOA, anchor_ids)
 
-    def _page(self, page: int) -> tuple[AppTdoa, float, float] | None:
+    def _page(self, page: int) -> tuple[Any, float, float] | None:
+        """One page, decoded by the spec's generated C decoder (AppTdoa's fields, the same
+        checks; a tenth of the Python decoder's time, which ten simulated hosts feel)."""
         clock, s = self.clock, self.stats
         t_req = clock.now()
         reply = self.transport.request(_request(page), self.settings.timeout_s, accept=_is_page(page))
@@ -66,11 +70,11 @@ class TdoaPoller(PollSchedule):
             s.timeouts += 1
             return None
         t_rx = clock.now()
-        try:
-            return AppTdoa.decode(reply), t_rx, t_rx - t_req
-        except ProtocolError:
+        msg = ffi.new("struct proto_app_tdoa *")
+        if lib.proto_app_tdoa_decode(msg, reply, len(reply)) < 0:
             s.bad_replies += 1
             return None
+        return msg, t_rx, t_rx - t_req
 
     def poll(self) -> TdoaSnapshot | None:
         """One tick's requests; None when a page did not come (the tick still counts)."""
@@ -94,7 +98,7 @@ class TdoaPoller(PollSchedule):
         # is taken once.
         rows, seen = [], set()
         for p, t_rx, rtt in got:
-            for e in p.entries[:max(0, min(TDOA_PER_PAGE, p.fresh_total - p.page * TDOA_PER_PAGE))]:
+            for e in p.entries[0:max(0, min(TDOA_PER_PAGE, p.fresh_total - p.page * TDOA_PER_PAGE))]:
                 if e.count > 0 and e.anchor_a != e.anchor_b and (e.anchor_a, e.anchor_b) not in seen:
                     seen.add((e.anchor_a, e.anchor_b))
                     rows.append((e.anchor_a, e.anchor_b, e.tdoa_mm, e.count, e.age_ms, t_rx, rtt))
