@@ -68,7 +68,6 @@ RADIO_ADDRESS_MAX = (1 << 40) - 1
 MODES = ("twr", "tdoa")
 # dw1000.c refuses a delayed transmission less than this ahead of its clock (DW1000_TX_MIN_LEAD_US)
 DW1000_TX_MIN_LEAD_US = 155
-TDOA_CHANNEL_HOLD_S = 0.016
 
 
 @dataclass(frozen=True)
@@ -218,12 +217,6 @@ class Arena:
         self.loop = EventLoop()
         self.hosts: HostCoroutines | None = None  # hosts running side by side (sim_session, TDoA)
         self.medium = Medium(self.loop, cfg.radio, self.rng)
-        if cfg.mode == "tdoa" and crazyflie and self.medium.channel is not None:
-            # An anchor's packets come a cycle apart (8 ms by default): one evaluation of a link's
-            # errors serves 16 ms (at 1.5 m/s the Crazyflie moves 2.4 cm: its pattern and level
-            # terms change by under 3 mm, an NLOS episode of 0.5-5 s starts at most 16 ms late;
-            # the jitter is drawn per frame). TWR rooms keep the channel's 1 ms.
-            self.medium.channel.hold_s = TDOA_CHANNEL_HOLD_S
         self.anchors: dict[int, RadioNode] = {}
         self.anchor_engines: dict[int, AnchorEngine] = {}
         self.tdoa_anchors: dict[int, TdoaAnchorEngine] = {}
