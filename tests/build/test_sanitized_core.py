@@ -1,4 +1,4 @@
-"""The whole C side of the package (firmware core, simulator radios, EKF kernel) under
+"""The whole C side of the package (firmware core, simulator radios, EKF kernels) under
 AddressSanitizer + UBSan: the extension is rebuilt with the sanitizers into a temporary
 folder, put first on the `uwbloc` package path of a fresh Python that preloads the sanitizer
 runtimes, and the tests that drive the C code run again there."""
@@ -14,7 +14,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 REPORTS = ("ERROR: AddressSanitizer", "runtime error:", "SUMMARY: UndefinedBehaviorSanitizer")
-SUITES = ["tests/core", "tests/estimate/test_est_rekf_kernel.py", "tests/estimate/test_est_localizer.py",
+SUITES = ["tests/core", "tests/estimate/test_est_rekf_kernel.py", "tests/estimate/test_tdoa_kernel.py",
+          "tests/estimate/test_est_localizer.py",
           "tests/sim/test_medium.py", "tests/firmware/test_dw1000_driver.py",
           "tests/firmware/test_dw1000_delayed_tx.py"]
 

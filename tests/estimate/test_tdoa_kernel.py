@@ -4,8 +4,10 @@ anchor whose packets all arrive late loses its pairs, and the prediction is F P 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
+import pytest
 
 from uwbloc.estimate.tdoa import noise_covariance, predict
 from uwbloc.estimate.tdoa_config import TdoaConfig
@@ -15,10 +17,13 @@ ANCHORS = np.array([[0, 0, 0.2], [0, 6, 0.2], [6, 0, 0.2], [6, 6, 0.2], [0, 0, 2
                     [6, 6, 2.8]], dtype=float)
 RING_A = np.array([0, 1, 2, 3, 4, 5, 6, 0])
 RING_B = np.array([1, 2, 3, 4, 5, 6, 7, 7])
+ALL_A, ALL_B = (np.array(v) for v in zip(*itertools.combinations(range(8), 2)))  # 28 pairs
 
 
-def test_prediction_and_plain_update_are_the_textbook_kalman_filter() -> None:
+@pytest.mark.parametrize("ring_a, ring_b", [(RING_A, RING_B), (ALL_A, ALL_B)], ids=["ring", "all 28 pairs"])
+def test_prediction_and_plain_update_are_the_textbook_kalman_filter(ring_a: np.ndarray, ring_b: np.ndarray) -> None:
     rng = np.random.default_rng(4)
+    n = len(ring_a)
     cfg = TdoaConfig(nlos_sigma=0.0, gate_sigma=1e9, huber_k=0.0)
     ekf = TdoaEkf(ANCHORS, cfg)
     ekf.init(np.array([2.0, 3.0, 1.0]), np.eye(3) * 0.04, 0.0)
@@ -29,14 +34,14 @@ def test_prediction_and_plain_update_are_the_textbook_kalman_filter() -> None:
     q = cfg.accel_noise * np.block([[np.eye(3) * dt_pred ** 3 / 3, np.eye(3) * dt_pred ** 2 / 2],
                                     [np.eye(3) * dt_pred ** 2 / 2, np.eye(3) * dt_pred]])
     x, p = f @ x, f @ p @ f.T + q
-    t_meas = dt_pred - rng.uniform(0, 0.01, 8)
+    t_meas = dt_pred - rng.uniform(0, 0.01, n)
     t_meas[0] = dt_pred  # the newest pair sets the filter's time
-    z = rng.normal(0.0, 1.0, 8)
-    r = noise_covariance(RING_A, RING_B, rng.integers(1, 20, 8), 0.15, 0.33)
-    used, resid = ekf.update(RING_A, RING_B, z, t_meas, r)
+    z = rng.normal(0.0, 1.0, n)
+    r = noise_covariance(ring_a, ring_b, rng.integers(1, 20, n), 0.15, 0.33)
+    used, resid = ekf.update(ring_a, ring_b, z, t_meas, r)
     dt = t_meas - dt_pred
     at = x[:3] + dt[:, None] * x[3:]
-    h, g = predict(at, ANCHORS[RING_A], ANCHORS[RING_B])
+    h, g = predict(at, ANCHORS[ring_a], ANCHORS[ring_b])
     hm = np.c_[g, g * dt[:, None]]
     k = p @ hm.T @ np.linalg.inv(hm @ p @ hm.T + r)
     x_ref = x + k @ (z - h)
@@ -44,7 +49,7 @@ def test_prediction_and_plain_update_are_the_textbook_kalman_filter() -> None:
     assert used.all()
     np.testing.assert_allclose(ekf.x, x_ref, atol=1e-12)
     np.testing.assert_allclose(ekf.p, p_ref, atol=1e-12)
-    h_after, _ = predict(ekf.x[:3] + dt[:, None] * ekf.x[3:], ANCHORS[RING_A], ANCHORS[RING_B])
+    h_after, _ = predict(ekf.x[:3] + dt[:, None] * ekf.x[3:], ANCHORS[ring_a], ANCHORS[ring_b])
     np.testing.assert_allclose(resid, z - h_after, atol=1e-12)
 
 
