@@ -31,14 +31,20 @@ TruthAt = Callable[[float], "tuple[float, float, float] | None"]
 class LogTransport(Transport):
     """A recording played back as the Crazyflie: before every request the logged rows up to the
     log clock's time go into the deck's own table (`_feed`), and the deck's own code answers
-    (`_answer`). Sleeping advances the log clock."""
+    (`_answer`). Sleeping advances the log clock.
+
+    With `period_s` the clock starts on the log clock's grid of polls (a multiple of the period,
+    where a host started with the log's clock polls: a simulated recording's host did), not at
+    the first row: which readings a poll sees, and so the estimate to the centimetre, depends on
+    that phase, and a replay should not depend on where the log happens to begin."""
 
     uri = "replay://"
 
-    def __init__(self, t_s: np.ndarray) -> None:
+    def __init__(self, t_s: np.ndarray, period_s: float | None = None) -> None:
         self._t_s = t_s
         self._next = 0
-        self._clock = SteppedClock(float(t_s[0]))
+        t0 = float(t_s[0])
+        self._clock = SteppedClock(t0 if period_s is None else float(np.floor(t0 / period_s)) * period_s)
         self.rows_seen = 0
 
     @property
@@ -78,8 +84,8 @@ class LogTransport(Transport):
 
 
 class ReplayTransport(LogTransport):
-    def __init__(self, log: RangeLog, anchor_ids: tuple[int, ...]) -> None:
-        super().__init__(log.t_s)
+    def __init__(self, log: RangeLog, anchor_ids: tuple[int, ...], period_s: float | None = None) -> None:
+        super().__init__(log.t_s, period_s)
         self.log = log
         # The deck's own engine and table, with the deck's settings (the engine-parameter table).
         self.deck = TagEngine(NullRadio(), TagSettings(anchor_ids=anchor_ids))
@@ -134,7 +140,7 @@ def run_replay(anchors: AnchorSet, log: RangeLog, settings: HostSettings, out: s
                progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
     """Replay `log` through the pipeline, write estimates to `out`; returns the metrics.
     truth(t): the true position at t, or None where there is none (e.g. `TruthTrack.at`)."""
-    transport = ReplayTransport(log, anchors.ids)
+    transport = ReplayTransport(log, anchors.ids, settings.poll.period_s)
     pipeline = HostPipeline(transport, anchors, settings)
     record, duration = play(pipeline, transport, out, truth, progress)
     metrics: dict[str, Any] = {"source": "replay", "duration_s": duration}

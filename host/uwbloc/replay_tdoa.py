@@ -30,8 +30,8 @@ from uwbloc.report import pipeline_metrics
 class TdoaReplayTransport(LogTransport):
     uri = "replay://tdoa"
 
-    def __init__(self, log: TdoaLog) -> None:
-        super().__init__(log.t_s)
+    def __init__(self, log: TdoaLog, period_s: float | None = None) -> None:
+        super().__init__(log.t_s, period_s)
         self.log = log
         self.deck = TdoaTagEngine(NullRadio(), TdoaTagSettings(pan_id=PAN_ID))
 
@@ -52,7 +52,7 @@ def run_tdoa_replay(anchors: AnchorSet, log: TdoaLog, settings: HostSettings, ou
                     truth: TruthAt | None = None, start: tuple[float, float, float] | None = None,
                     progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
     """Replay `log` through the TDoA pipeline, write estimates to `out`; returns the metrics."""
-    transport = TdoaReplayTransport(log)
+    transport = TdoaReplayTransport(log, settings.poll.period_s)
     pipeline = TdoaPipeline(transport, anchors, settings, start)
     record, duration = play(pipeline, transport, out, truth, progress)
     cfg = settings.localizer.tdoa

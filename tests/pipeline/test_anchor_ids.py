@@ -59,11 +59,11 @@ def test_a_room_numbered_from_zero_flies_and_replays(tmp_path: Path, numbered_fr
     assert _ids_in(rec / "ranges.csv") == set(ids)
 
     rj = tmp_path / "replay.json"
+    host = tmp_path / "host.yaml"  # the live run's host settings
+    host.write_text(yaml.safe_dump({"host": default_mapping("ideal")["host"]}))
     assert main(["replay", "--anchors", str(rec / "anchors.yaml"), "--ranges", str(rec / "ranges.csv"),
                  "--truth", str(rec / "truth.csv"), "--out", str(tmp_path / "est.csv"), "--no-plots",
-                 "--json", str(rj)]) == 0
+                 "--config", str(host), "--json", str(rj)]) == 0
     r = json.loads(rj.read_text())
     assert set(r["anchors"]) == {str(i) for i in ids} and r["anchors"][str(ids[0])]["rangings"] > 100
-    # the live run knows its take-off pad (start_position_m); replay finds the first fix from the
-    # ranges alone, so its first second is worse
-    assert r["rmse_m"]["3d"] == pytest.approx(m["rmse_m"]["3d"], rel=0.4)
+    assert r["rmse_m"]["3d"] == pytest.approx(m["rmse_m"]["3d"], rel=0.25)

@@ -43,7 +43,7 @@ class Score:
 class Evaluator:
     def __init__(self, anchors: AnchorSet, log: RangeLog, truth: TruthAt, base: HostSettings) -> None:
         self.anchors, self.truth, self.base = anchors, truth, base
-        transport = ReplayTransport(log, anchors.ids)
+        transport = ReplayTransport(log, anchors.ids, base.poll.period_s)
         pipeline = HostPipeline(transport, anchors, base)
         self.batches: list[RangeBatch] = []
         pipeline.on_batch(lambda result: self.batches.append(result.batch))
