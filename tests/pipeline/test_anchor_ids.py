@@ -15,10 +15,16 @@ from uwbloc.cli.main import main
 from uwbloc.scenario import default_mapping
 
 
+# The host told its radios are calibrated (no per-anchor bias states, which wander with the
+# phase of the polls in this room, so that a replay could not match the live run), for both.
+CALIBRATED_HOST = default_mapping("ideal")["host"] | {"ekf": {"anchor_bias_std_m": 0.0, "anchor_bias_drift_std_m": 0.0}}
+
+
 def room(tmp_path: Path, ids: tuple[int, ...]) -> Path:
     """The ideal room (anchors 1-6) with its anchors renumbered to `ids` (in the realistic room
     each radio's errors are drawn for its address: renumbered, they are other devices)."""
     m = default_mapping("ideal")
+    m["host"] = CALIBRATED_HOST
     old = sorted(m["anchors"])
     m["anchors"] = {new: m["anchors"][o] for new, o in zip(ids, old)}
     path = tmp_path / "room.yaml"
@@ -60,7 +66,7 @@ def test_a_room_numbered_from_zero_flies_and_replays(tmp_path: Path, numbered_fr
 
     rj = tmp_path / "replay.json"
     host = tmp_path / "host.yaml"  # the live run's host settings
-    host.write_text(yaml.safe_dump({"host": default_mapping("ideal")["host"]}))
+    host.write_text(yaml.safe_dump({"host": CALIBRATED_HOST}))
     assert main(["replay", "--anchors", str(rec / "anchors.yaml"), "--ranges", str(rec / "ranges.csv"),
                  "--truth", str(rec / "truth.csv"), "--out", str(tmp_path / "est.csv"), "--no-plots",
                  "--config", str(host), "--json", str(rj)]) == 0

@@ -56,12 +56,18 @@ def test_dead_anchor_is_named_within_a_second_and_poses_keep_coming() -> None:
     assert m["rmse_m"]["3d"] < 0.08
 
 
-def test_replay_of_a_recording_matches_the_live_run(default_run, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    m, out = default_run
-    sc = load_scenario("ideal")
+def test_replay_of_a_recording_matches_the_live_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    # Compared with a host told its radios are calibrated: the per-anchor bias states are barely
+    # observable in this room and wander with the phase of the polls against the rangings (one
+    # recording replayed at phases 3 ms apart: z RMSE 2.8-5.8 cm), which no replay can match.
+    sc = scenario(12.0)
+    ekf = dataclasses.replace(sc.host.localizer.ekf, anchor_bias_std_m=0.0, anchor_bias_drift_std_m=0.0)
+    host = dataclasses.replace(sc.host, localizer=dataclasses.replace(sc.host.localizer, ekf=ekf))
+    out = tmp_path / "rec"
+    m = SimSession(dataclasses.replace(sc, host=host), out=out).run()
     log = load_ranges(out / "ranges.csv", sc.anchors.ids)
     truth = load_truth(out / "truth.csv").at
-    r = run_replay(sc.anchors, log, sc.host, tmp_path / "estimates.csv", truth)
+    r = run_replay(sc.anchors, log, host, tmp_path / "estimates.csv", truth)
     assert r["rmse_m"]["3d"] == pytest.approx(m["rmse_m"]["3d"], rel=0.10)
     assert (tmp_path / "estimates.csv").read_text().startswith("t_ms,x_m,y_m,z_m\n")
 

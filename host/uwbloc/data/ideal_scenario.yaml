@@ -82,6 +82,3 @@ host:
   attitude:
     invert_pitch: true        # the stock firmware's pitch has the opposite sign
     yaw_offset_deg: 3.0       # the heading at power-on, measured at set-up
-  ekf:                        # the radios are calibrated and the host is told so: no per-anchor bias
-    anchor_bias_std_m: 0.0    # states (unobservable here, they let z wander by +-4 cm, at random)
-    anchor_bias_drift_std_m: 0.0
