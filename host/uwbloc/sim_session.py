@@ -175,6 +175,9 @@ class SimSession:
             loc = scenario.host.localizer
             if setup.offsets_m and not loc.anchor_offsets_m:  # as `calibrate --host-config` would give
                 loc = dataclasses.replace(loc, anchor_offsets_m=setup.offsets_m)
+            if setup.position_std_m and not loc.anchor_position_std_m:
+                loc = dataclasses.replace(loc, anchor_position_std_m=setup.position_std_m)
+            if loc is not scenario.host.localizer:
                 scenario = dataclasses.replace(scenario, host=dataclasses.replace(scenario.host, localizer=loc))
         self.scenario = scenario
         self.host_anchors = host_anchors

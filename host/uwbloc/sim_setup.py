@@ -56,6 +56,7 @@ def calibrate_room(arena: ArenaConfig, ids: tuple[int, ...], options: Calibratio
 class HostAnchors:
     anchors: AnchorSet
     offsets_m: dict[int, float]   # antenna-delay offsets the calibration applied (for anchor_offsets_m)
+    position_std_m: dict[int, tuple[float, float, float]]  # the calibration's std of each position (x, y, z)
     report: dict[str, Any]        # for the metrics: how the set-up went, against the truth
 
 
@@ -63,7 +64,7 @@ def host_anchors(cfg: SetupConfig, arena: ArenaConfig) -> HostAnchors:
     """The anchors (and range offsets) the host gets from the set-up step."""
     true = arena.anchors
     if cfg.anchors == "scenario":
-        return HostAnchors(true, {}, {"anchors": "scenario"})
+        return HostAnchors(true, {}, {}, {"anchors": "scenario"})
     options = CalibrationOptions(pair_filter=PairFilter(), delays=cfg.delays, offset=cfg.offset_m)
     room = calibrate_room(arena, true.ids, options, cfg.rangings)
     cal = room.calibration
@@ -74,8 +75,9 @@ def host_anchors(cfg: SetupConfig, arena: ArenaConfig) -> HostAnchors:
         "anchor_error_m": {str(a): round(e, 4) for a, e in errors.items()},
         "anchor_rms_m": float(np.sqrt(np.mean(np.square(list(errors.values()))))),
         "offsets_m": {str(a): round(v, 4) for a, v in sorted(cal.offsets_applied.items())},
+        "position_std_m": {str(a): [round(c, 4) for c in v] for a, v in sorted(cal.position_std_m.items())},
         "delays": cal.delays.note,
         "sim_time_s": round(room.sim_time_s, 3),
         "not_located": {str(a): why for a, why in cal.not_located.items()},
     }
-    return HostAnchors(located, dict(cal.offsets_applied), report)
+    return HostAnchors(located, dict(cal.offsets_applied), cal.position_std_m, report)

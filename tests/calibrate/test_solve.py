@@ -156,3 +156,10 @@ def test_host_config_carries_the_offsets(tmp_path) -> None:  # type: ignore[no-u
     write_host_config(path, {1: 0.031, 2: -0.0123}, "per-anchor antenna-delay offsets applied")
     cfg = load_host_config(str(path))
     assert cfg.localizer.anchor_offsets_m == {1: 0.031, 2: -0.0123}
+
+
+def test_host_config_carries_the_anchors_position_std(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "host.yaml"
+    write_host_config(path, {}, "no offsets", {1: (0.0, 0.0, 0.0), 2: (0.12, 0.05, 0.3)})
+    cfg = load_host_config(str(path))
+    assert cfg.localizer.anchor_position_std_m == {1: (0.0, 0.0, 0.0), 2: (0.12, 0.05, 0.3)}

@@ -216,3 +216,33 @@ def test_a_known_take_off_pad_starts_the_track_there_but_only_if_the_readings_ag
             np.testing.assert_allclose(first.position, pad, atol=0.03)
         else:  # a pad 0.6 m away from where the readings put it is refused
             assert np.linalg.norm(first.position - pad) > 0.4 and loc._pad() is None
+
+
+def test_the_anchors_own_position_error_is_in_the_covariance() -> None:
+    """An anchors file off by 25 cm on two anchors, told how well it is known
+    (anchor_position_std_m): the poses' covariance grows by what the geometry passes on as the
+    directions to the anchors turn away from where the biases were learnt (here the bias states
+    absorb most of it, so the truth stays inside either way); the configured std is checked."""
+    flight = simulate(SimConfig())
+    wrong = flight.anchors.positions.copy()
+    wrong[1] += (0.25, 0.0, 0.0)
+    wrong[3] += (0.0, -0.25, 0.1)
+    anchors = AnchorSet(flight.anchors.ids, wrong)
+
+    def uncertainty(host: dict) -> tuple[float, float]:
+        loc = Localizer(LocalizerConfig.from_mapping(host), anchors)
+        inside, std = [], []
+        for b in flight.batches:
+            e = loc.update(b)
+            if e is None or b.t < 2.0 or e.covariance is None:
+                continue
+            err = e.position - flight.truth_at(e.t)
+            inside.append(float(err @ np.linalg.solve(e.covariance, err)) <= 7.8147)
+            std.append(math.sqrt(float(np.trace(e.covariance))))
+        return float(np.mean(inside)), float(np.median(std))
+
+    told_cov, told_std = uncertainty({"anchor_position_std_m": {a: (0.2, 0.2, 0.2) for a in anchors.ids}})
+    untold_cov, untold_std = uncertainty({})
+    assert told_cov >= 0.95 and told_std > untold_std + 0.03, (told_cov, told_std, untold_cov, untold_std)
+    with pytest.raises(ConfigError, match="anchor_position_std_m.2"):
+        LocalizerConfig.from_mapping({"anchor_position_std_m": {2: [0.1, -0.1, 0.1]}})

@@ -42,15 +42,16 @@ def test_realistic_default_on_self_localized_anchors(realistic) -> None:  # type
     assert abs(setup["yaw"]["error_deg"]) < 4.0  # a 1 m track with centimetres of error: +-3.3 deg over seeds 1-6
 
 
-@pytest.mark.xfail(strict=True, reason="not reached: seed 1 gives 16.5 cm and 15 'ok' poses beyond 0.5 m (seeds "
-                                        "1-10: 14.0 cm mean, 25 such poses; docs/simulation.md)")
+@pytest.mark.xfail(strict=True, reason="not reached: seed 1 gives 16.5 cm (seeds 1-10: 14.0 cm mean; "
+                                        "docs/simulation.md)")
 def test_realistic_default_meets_the_issue_target(realistic) -> None:  # type: ignore[no-untyped-def]
     m, _ = realistic
     assert m["rmse_m"]["3d"] <= 0.12 and m["ok"]["over_limit"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason="not reached: the anchors' self-localization errors (~20 cm) are invisible "
-                                        "to the host, so the covariance understates the error (docs/simulation.md)")
+@pytest.mark.xfail(strict=True, reason="not reached: seed 1 gives 0.83 (seeds 1-10: 0.45-0.99; the anchors' "
+                                        "position std is in the covariance, NLOS on three floor anchors at once is "
+                                        "not; docs/simulation.md)")
 def test_realistic_default_coverage_is_honest(realistic) -> None:  # type: ignore[no-untyped-def]
     m, _ = realistic
     assert 0.90 <= m["coverage_95"] <= 0.98
@@ -86,18 +87,15 @@ def test_a_bad_anchor_is_named_within_two_seconds(changed) -> None:  # type: ign
 
 
 def test_a_bad_anchor_passes_no_false_ok(changed) -> None:  # type: ignore[no-untyped-def]
-    name, _, m = changed
-    if name == "moved-closer":  # an expected failure, strict: the day it passes, this goes
-        if m["ok"]["over_limit"] == 0:
-            pytest.fail("moved-closer passes now: drop its expected failure")
-        pytest.xfail("not reached: after anchor 2 moves 0.5 m closer, 65 'ok' poses (14.2-15.7 s) are up to "
-                     "0.65 m off")
+    _, _, m = changed
     assert m["ok"]["over_limit"] == 0
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", [1, 2, 3, 5])
 def test_nlos_bursts_neither_drag_the_track_nor_pass_as_ok(seed: int) -> None:
-    """Issue 9: with outlier_prob 0.3 and 1 m the old common-offset EKF locked on 3.7 m away."""
+    """Issue 9: with outlier_prob 0.3 and 1 m the old common-offset EKF locked on 3.7 m away.
+    Seed 5: NLOS taught the biases too long in the first second, and every restart took them as
+    known (61 cm RMSE) until a restart for readings far too short forgot them."""
     m, _ = fly("ideal", seed, 20.0, "radio.outlier_prob=0.3", "radio.outlier_bias_m=1.0")
     assert m["rmse_m"]["3d"] <= 0.15 and m["ok"]["over_limit"] == 0, (m["rmse_m"], m["ok"])
 

@@ -100,13 +100,19 @@ def combined_delay_ticks(offset_m: float) -> float:
     return 2.0 * offset_m / M_PER_TICK
 
 
-def write_host_config(path: str | Path, offsets_m: dict[int, float], note: str) -> None:
-    """A host settings file (`--config` of sim/replay/run) carrying the offsets."""
+def write_host_config(path: str | Path, offsets_m: dict[int, float], note: str,
+                      position_std_m: dict[int, tuple[float, float, float]] | None = None) -> None:
+    """A host settings file (`--config` of sim/replay/run) carrying the offsets (and, given,
+    the anchors' position std, for the poses' covariance)."""
     body = ", ".join(f"{a}: {offsets_m[a]:.4f}" for a in sorted(offsets_m))
     text = ("# Written by `uwbloc calibrate`: per-anchor range offsets (antenna-delay errors) in metres,\n"
             "# subtracted from every range of that anchor. Use with --config of sim, replay or run.\n"
             f"# {note}\n"
             f"host:\n  anchor_offsets_m: {{{body}}}\n")
+    if position_std_m:
+        stds = ", ".join(f"{a}: [{', '.join(f'{c:.4f}' for c in position_std_m[a])}]" for a in sorted(position_std_m))
+        text += ("  # how well the self-localization placed each anchor (x, y, z std, m): in every pose's covariance\n"
+                 f"  anchor_position_std_m: {{{stds}}}\n")
     try:
         Path(path).write_text(text, encoding="utf-8")
     except OSError as e:

@@ -16,6 +16,16 @@ from .errors import CalibrationError
 from .frame import should_mirror, shifted
 from .geometry import choose_signs, reference_frame, trilaterate
 from .pairs import Pair, PairFilter, PairStats, Reading, pair_stats, weight_sigma
+from .refine import refine
+
+# What the range model d_ij = |p_i - p_j| (+ offsets) leaves out of one pair's mean: the two
+# antennas' patterns where each sees the other (+-15 cm with orientation, crazyflie-firmware
+# issue 680) and what is left of the nodes' own delays. The anchors' position std for the host
+# (`position_std_m`) is the refinement's covariance with this on every pair: the pairs' own
+# scatter (millimetres) says nothing of it, and a fit with 2-3 redundant pairs cannot measure it.
+# 0.15 m made the position errors of the realistic room's seeds 1-5 match their std
+# (seeds 6-10: within a factor 1.3 on average).
+MODEL_ERROR_M = 0.15
 
 # A pair whose residual exceeds both of these is named in a warning.
 _SUSPECT_SIGMAS = 4.0
@@ -58,6 +68,10 @@ class Calibration:
     delays: DelayFit
     not_located: dict[int, str]
     warnings: list[str] = field(default_factory=list)
+    position_std_m: dict[int, tuple[float, float, float]] = field(default_factory=dict)
+    """Each anchor's position std per coordinate with the range model's own error
+    (MODEL_ERROR_M on every pair; 0 where the frame fixes a coordinate), for the host setting
+    anchor_position_std_m."""
 
     @property
     def offsets_applied(self) -> dict[int, float]:
@@ -148,4 +162,7 @@ def calibrate(readings: Iterable[Reading], asked: Iterable[int], options: Calibr
             warnings.append(f"pair {pair[0]}-{pair[1]}: the solution disagrees with its distance by {res * 100:+.1f} "
                             f"cm "
                             "(a blocked or reflected path?)")
-    return Calibration(anchors, results, stats, ref.residuals_m, refs, flip, note, fit, not_located, warnings)
+    with_model = {p: (m, math.hypot(sg, MODEL_ERROR_M)) for p, (m, sg) in used.items()}
+    honest = refine({a: v.copy() for a, v in ref.positions.items()}, with_model, refs, ref.model)
+    stds = {a: (float(s[0]), float(s[1]), float(s[2])) for a, s in honest.position_std_m.items()}
+    return Calibration(anchors, results, stats, ref.residuals_m, refs, flip, note, fit, not_located, warnings, stds)

@@ -69,7 +69,8 @@ def add_parser(sub: Any) -> None:
                    help="add to every position (e.g. 0 0 0.2 when the reference anchors stand 20 cm high)")
     p.add_argument("--out", metavar="FILE", help="write the anchors file (cfclient's YAML format)")
     p.add_argument("--host-config", metavar="FILE",
-                   help="write a host settings file with the antenna-delay offsets (for --config of sim, replay, run)")
+                   help="write a host settings file with the antenna-delay offsets and the anchors' position std "
+                        "(for --config of sim, replay, run)")
     p.add_argument("--write-bias", action="store_true",
                    help="with --out: write each anchor's antenna-delay offset, estimated from the pairs, into the "
                         "anchors file as its constant range bias (range_bias const_m); without it they are only shown")
@@ -261,7 +262,7 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"cannot write {args.out}: {e.strerror or e}") from None
         print(f"anchors file written: {args.out}")
     if args.host_config:
-        write_host_config(args.host_config, cal.offsets_applied, cal.delays.note)
+        write_host_config(args.host_config, cal.offsets_applied, cal.delays.note, cal.position_std_m)
         print(f"host settings written: {args.host_config}")
     write_json(args.json, to_json(cal, result, extra))
     if len(cal.anchors) < 4:

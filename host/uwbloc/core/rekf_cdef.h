@@ -22,6 +22,7 @@ struct rekf_gate {
 	double gate_short;
 	double huber_k;
 	double bias_gate;
+	double bias_gate_long;
 	double lam;
 	double lam_alpha;
 	double lam_min;

@@ -36,6 +36,7 @@ struct rekf_gate {
 	double gate_short; /* ... or this many shorter (nothing physical reads short: a wrong state) */
 	double huber_k;    /* beyond k sigmas a reading's variance grows as |z| / k (0: off) */
 	double bias_gate;  /* beyond this many sigmas a reading updates no bias state (0: off) */
+	double bias_gate_long; /* the same for readings longer than predicted (0: bias_gate) */
 	double lam;     /* noise scale estimate (in/out when adapting): R = lambda sig2, ... */
 	double lam_alpha; /* EMA weight of one short-side sample (0: no adaptation) */
 	double lam_min; /* ... with lambda clamped to [lam_min, lam_max] (max 0: no limit) */
@@ -309,7 +310,8 @@ int rekf_update(const struct rekf_model *m, double *x, double *p, const int *row
 			sk = hp + rr;
 		}
 		accept[r] = 1;
-		if (g->bias_gate > 0.0 && fabs(zz) > g->bias_gate && b0 < n) {
+		double long_gate = g->bias_gate_long > 0.0 ? g->bias_gate_long : g->bias_gate;
+		if (g->bias_gate > 0.0 && (zz < -g->bias_gate || zz > long_gate) && b0 < n) {
 			/* A surprising reading moves the track but teaches no bias: a sudden change is far
 			 * likelier NLOS than a bias, and if it persists the anchor turns suspect. Schmidt
 			 * update with no gain on the bias states: P - K H P - P H^T K^T + K S K^T. */

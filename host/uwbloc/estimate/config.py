@@ -139,6 +139,9 @@ class EkfConfig:
     bias_gate_sigma: float = _opt(
         2.0, "a range this many standard deviations off teaches no bias (a sudden change is likelier NLOS); 0: off",
         _ge(0))
+    bias_gate_long_sigma: float = _opt(
+        0.0, "the same for a range longer than predicted (NLOS only lengthens: a tighter gate there keeps blocked "
+             "readings from teaching a bias, at a small downward pull in clean noise); 0: bias_gate_sigma", _ge(0))
     adapt_noise: bool = _opt(True, "learn the range noise from the data (never below range_std_m)")
     noise_adapt_rate: float = _opt(0.01, "weight of one reading in the learnt noise (an exponential average)",
                                    _between(0, 1, lo_open=True))
@@ -218,6 +221,10 @@ class LocalizerConfig:
     anchor_range_std_m: dict[int, float] = _opt({}, "per-anchor std overriding range_std_m, {id: metres}")
     anchor_offsets_m: dict[int, float] = _opt({}, "calibrated per-anchor range offsets {id: metres}, subtracted from "
                                                   "readings")
+    anchor_position_std_m: dict[int, tuple[float, float, float]] = _opt(
+        {}, "how well each anchor's position is known, {id: [x, y, z] std in metres} (e.g. the self-localization's): "
+            "added to every pose's covariance through the geometry (method ekf), so the reported uncertainty and "
+            "the 'ok' status count the anchors file's own error")
     correction: CorrectionConfig = _sub(CorrectionConfig, "eq. 5.2 threshold correction")
     distance_filter: DistanceFilterConfig = _sub(DistanceFilterConfig, "eq. 2.16-2.17 distance filter (seed)")
     solver: SolverConfig = _sub(SolverConfig, "Gauss-Newton solver")
@@ -265,14 +272,18 @@ class LocalizerConfig:
     def _cross_check(self, where: str) -> None:
         if self.zfix.enabled and self.zfix.anchor is None:
             raise ConfigError(f"{where}.zfix.anchor: required when zfix.enabled is true")
-        for key, table in (("anchor_range_std_m", self.anchor_range_std_m),
-                           ("anchor_offsets_m", self.anchor_offsets_m)):
+        tables: tuple[tuple[str, dict[int, Any]], ...] = (
+            ("anchor_range_std_m", self.anchor_range_std_m), ("anchor_offsets_m", self.anchor_offsets_m),
+            ("anchor_position_std_m", self.anchor_position_std_m))
+        for key, table in tables:
             for a, v in table.items():
                 problem = anchor_id_problem(a)
                 if problem is not None:
                     raise ConfigError(f"{where}.{key}.{a}: {problem}")
                 if key == "anchor_range_std_m" and not v > 0:
                     raise ConfigError(f"{where}.{key}.{a}: must be > 0")
+                if key == "anchor_position_std_m" and not all(0 <= c <= 5.0 for c in v):
+                    raise ConfigError(f"{where}.{key}.{a}: {list(v)}: each std must be between 0 and 5 m")
                 if key == "anchor_offsets_m" and abs(v) > 5.0:
                     raise ConfigError(f"{where}.{key}.{a}: {v:g} m is not a plausible range offset (|offset| <= 5 m)")
 

@@ -83,7 +83,7 @@ class RangeEkf:
             "anchor_xyz": [float(v) for v in self.anchors.ravel()]})
         self.gate = ffi.new("struct rekf_gate *", {
             "gate_long": c.gate_sigma, "gate_short": c.gate_short_sigma, "huber_k": c.huber_k,
-            "bias_gate": c.bias_gate_sigma, "lam": 1.0,
+            "bias_gate": c.bias_gate_sigma, "bias_gate_long": c.bias_gate_long_sigma, "lam": 1.0,
             "lam_alpha": c.noise_adapt_rate if c.adapt_noise else 0.0, "lam_min": 1.0,
             "lam_max": c.max_noise_scale ** 2, "susp_alpha": c.suspect_rate, "susp_min_m": c.suspect_min_m,
             "susp_inflation": c.suspect_inflation, "susp_short_max": max(1, na // 4)})

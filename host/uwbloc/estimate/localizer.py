@@ -84,7 +84,8 @@ class Localizer:
         self.config = config
         self.anchors = anchors
         cfg = config
-        for key, table in (("anchor_range_std_m", cfg.anchor_range_std_m), ("anchor_offsets_m", cfg.anchor_offsets_m)):
+        for key, table in (("anchor_range_std_m", cfg.anchor_range_std_m), ("anchor_offsets_m", cfg.anchor_offsets_m),
+                           ("anchor_position_std_m", cfg.anchor_position_std_m)):
             for a in table:
                 if a not in anchors:
                     raise ConfigError(f"{where}.{key}.{a}: anchor {a} is not in the anchors file")
@@ -126,6 +127,11 @@ class Localizer:
         self._trusted_at = [-math.inf] * len(anchors)  # ekf: when each anchor last had a trusted reading accepted
         self._sus = [False] * len(anchors)  # ekf: the suspects after the last update
         self._bias_std_t, self._bias_std = -math.inf, np.zeros(len(anchors))
+        var = np.square([cfg.anchor_position_std_m.get(a, (0.0, 0.0, 0.0)) for a in anchors.ids])
+        self._anchor_var = var if var.any() else None  # ekf: the anchors file's own error, (n, 3) m^2
+        self._anchor_sig2 = np.array([cfg.std_of(a) ** 2 for a in anchors.ids])
+        self._anchor_cov_t, self._anchor_cov = -math.inf, np.zeros((3, 3))
+        self._bias_ref: np.ndarray | None = None  # ekf: where the bias states started learning
         self._first_buf: deque[tuple[float, int, float]] = deque()  # ekf: readings for the first fix
         self._trace: tuple[Any, ...] | None = None
         self.last_solver_result: SolverResult | None = None
@@ -273,11 +279,17 @@ class Localizer:
             pad = self._pad()
             if on_pad and pad is not None:
                 ekf.hold(pad, cfg.start_position_std_m, t)
+            too_short = (ekf.short_streak >= cfg.ekf.diverged_after_polls
+                         or self._short_polls >= _SHORT_RESTART_POLLS)
             restart = not on_pad and (t - ekf.last_accept_t > cfg.ekf.reinit_after_s
                                       or (not usable and ekf.position_std(t) > cfg.ekf.max_position_std_m)
-                                      or ekf.rejecting >= cfg.ekf.diverged_after_polls
-                                      or ekf.short_streak >= cfg.ekf.diverged_after_polls
-                                      or self._short_polls >= _SHORT_RESTART_POLLS)
+                                      or ekf.rejecting >= cfg.ekf.diverged_after_polls or too_short)
+            if restart and too_short:
+                # Ranges far shorter than predicted, poll after poll: nothing shortens a path, so
+                # the learnt offset and biases are too long (NLOS taught them while their priors
+                # were wide); a fix that took them as known would land wrong again.
+                ekf.forget_biases()
+                self._pad_refused = True  # the take-off pad is for the first track only
             # (Many anchors suspect for reading long is NLOS, not a wrong state: the track coasts on
             # the others, its poses degraded; a fresh fix then would take blocked readings in.)
         if restart:
@@ -290,6 +302,8 @@ class Localizer:
             self._trace = (t, batch.anchor_ids, raw_d, d, [math.nan] * n, fresh)
             return None
         pos, vel, cov = ekf.predict(t_out)
+        if self._anchor_var is not None:
+            cov = cov + self._anchor_position_cov(pos, t)
         std = math.sqrt(max(sum(cov.diagonal().tolist()), 0.0))
         if std > cfg.ekf.max_position_std_m:
             status = UNCERTAIN
@@ -311,6 +325,40 @@ class Localizer:
             self._bias_std_t, self._bias_std = t, ekf.bias_stds()
         return PositionEstimate(t_out, pos, vel, cov, np.array(used), np.array(residuals), status, ekf.offset_m,
                                 extra, np.array([sus[r] for r in bm.rows_l]), self._bias_std[bm.rows])
+
+    def _anchor_position_cov(self, position: np.ndarray, t: float) -> np.ndarray:
+        """What the anchors' own position errors (`anchor_position_std_m`) add to the position's
+        covariance: an anchor off by e moves its range by -u.e (u the unit vector anchor -> tag).
+        Each anchor's bias state has taken in that error as seen from where the track began (the
+        pad), -u0.e, so what is left is -(u - u0).e, variance (u - u0)^T diag(sigma^2) (u - u0),
+        which a fix of all anchors with their common offset passes on through its gain A (first
+        order). Refreshed as the geometry changes (every _BIAS_STD_EVERY_S)."""
+        if t - self._anchor_cov_t < _BIAS_STD_EVERY_S:
+            return self._anchor_cov
+        assert self._anchor_var is not None and self.ekf is not None
+        if self._bias_ref is None:
+            self._bias_ref = np.asarray(position, dtype=float).copy()
+        dims = self.ekf.dims
+        a_pos = self.anchors.positions
+
+        def units(p: np.ndarray) -> np.ndarray:
+            diff = p - a_pos
+            return diff / np.maximum(np.linalg.norm(diff, axis=1), 1e-9)[:, None]  # type: ignore[no-any-return]
+
+        unit = units(position)
+        moved = unit - units(self._bias_ref)
+        range_var = np.einsum("ij,ij->i", moved * moved, self._anchor_var)
+        u = unit[:, :dims]
+        h = np.c_[u, np.ones(len(u))] if self.ekf.offset else u
+        w = 1.0 / self._anchor_sig2
+        try:
+            gain = np.linalg.solve(h.T @ (h * w[:, None]), h.T * w)[:dims]
+        except np.linalg.LinAlgError:
+            return self._anchor_cov
+        cov = np.zeros((3, 3))
+        cov[:dims, :dims] = (gain * range_var) @ gain.T
+        self._anchor_cov_t, self._anchor_cov = t, cov
+        return cov
 
     def _judge_consistency(self, readings: int) -> None:
         """Running averages (about 10 polls) of how the ranges agree with the state: the mean
@@ -399,6 +447,8 @@ class Localizer:
             return None
         self._first_buf.clear()
         self._restart_refused = 0
+        if first:
+            self._bias_ref = None
         ekf.ensure_bias_priors()
         rows = [rows[i] for i in kept]
         sig = [sig[i] for i in kept]
