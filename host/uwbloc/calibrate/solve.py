@@ -23,8 +23,8 @@ from .refine import refine
 # issue 680) and what is left of the nodes' own delays. The anchors' position std for the host
 # (`position_std_m`) is the refinement's covariance with this on every pair: the pairs' own
 # scatter (millimetres) says nothing of it, and a fit with 2-3 redundant pairs cannot measure it.
-# 0.15 m made the position errors of the realistic room's seeds 1-5 match their std
-# (seeds 6-10: within a factor 1.3 on average).
+# At 0.15 m the realistic room's position errors over these stds (mean square per coordinate)
+# are 1.4 on seeds 1-5 (where it was chosen) and 0.6 on seeds 6-10 (docs/calibration.md).
 MODEL_ERROR_M = 0.15
 
 # A pair whose residual exceeds both of these is named in a warning.
