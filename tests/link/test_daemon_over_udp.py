@@ -29,11 +29,14 @@ def test_daemon_polls_through_cflib_and_survives_a_simulator_restart(tmp_path: P
     port = free_port()
     anchors = tmp_path / "anchors.yaml"
     save_anchors(anchors, load_scenario(None).anchors)
-    first = serve(port, 4.0)
+    # The daemon flies on the true anchors without a take-off pad: in the realistic room the first
+    # fix that agrees comes only once the Crazyflie has climbed (at ~2.4 s of the simulator), so the
+    # first simulator runs 5 s to leave poses before the restart on a loaded machine too.
+    first = serve(port, 5.0)
     try:
         time.sleep(1.0)
         daemon = subprocess.Popen([sys.executable, "-m", "uwbloc", "run", "--uri", f"udp://127.0.0.1:{port}",
-                                   "--anchors", str(anchors), "--duration", "9", "--poses", str(tmp_path / "poses.csv"),
+                                   "--anchors", str(anchors), "--duration", "10", "--poses", str(tmp_path / "poses.csv"),
                                    "--json", str(tmp_path / "m.json")], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
                                   text=True)
         first.wait(timeout=30)
