@@ -37,8 +37,8 @@ def test_daemon_polls_through_cflib_and_survives_a_simulator_restart(tmp_path: P
         time.sleep(1.0)
         daemon = subprocess.Popen([sys.executable, "-m", "uwbloc", "run", "--uri", f"udp://127.0.0.1:{port}",
                                    "--anchors", str(anchors), "--duration", "10",
-                                   "--poses", str(tmp_path / "poses.csv"), "--json", str(tmp_path / "m.json")], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
-                                  text=True)
+                                   "--poses", str(tmp_path / "poses.csv"), "--json", str(tmp_path / "m.json")],
+                                  stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         first.wait(timeout=30)
         time.sleep(0.8)  # the simulator is gone for a while
         second = serve(port, 8.0)
