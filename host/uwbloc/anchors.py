@@ -16,10 +16,14 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
-import yaml
+
+from uwbloc.inputs import InputFileError, load_yaml, read_text, yaml_float
+from uwbloc.outputs import write_text_atomic
 
 MAX_ANCHORS = 16  # protocol constant MAX_ANCHORS: ids are 1..16
 MIN_ANCHORS = 4  # 3 unknowns plus one for redundancy (and what cfclient's LPS needs)
+#: Anchors stand in a room or a hall: a coordinate beyond this is a typo or millimetres.
+MAX_COORDINATE_M = 1000.0
 _COORDS = ("x", "y", "z")
 # Relative spread below which a direction counts as collapsed (coplanar / collinear anchors).
 _FLAT_TOLERANCE = 1e-3
@@ -88,56 +92,13 @@ class AnchorSet:
         return cls(ids, np.array([list(mapping[i]) for i in ids], dtype=float))
 
 
-class _DuplicateCheckingLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate mapping keys (PyYAML silently keeps the last one)."""
-
-
-def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    loader.flatten_mapping(node)
-    seen: dict[Any, int] = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            hash(key)
-        except TypeError:
-            raise AnchorFileError(f"line {key_node.start_mark.line + 1}: unhashable key") from None
-        if key in seen:
-            raise _DuplicateKey(key, seen[key], key_node.start_mark.line + 1)
-        seen[key] = key_node.start_mark.line + 1
-    return loader.construct_mapping(node, deep=deep)
-
-
-class _DuplicateKey(Exception):
-    def __init__(self, key: Any, first_line: int, line: int) -> None:
-        super().__init__(key, first_line, line)
-        self.key, self.first_line, self.line = key, first_line, line
-
-
-_DuplicateCheckingLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
-)
-
-
 def load_anchors(path: str | Path) -> AnchorSet:
     """Read and validate an anchors file (see the module docstring for the format)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
-        raise AnchorFileError(f"{path}: cannot read anchors file ({reason})") from None
-    try:
-        data = yaml.load(text, Loader=_DuplicateCheckingLoader)
-    except _DuplicateKey as dup:
-        raise AnchorFileError(
-            f"{path}: line {dup.line}: duplicate key {dup.key!r} (first at line {dup.first_line})"
-        ) from None
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        raise AnchorFileError(f"{path}: {where}YAML syntax error: {exc.problem or exc}") from None
-    except yaml.YAMLError as exc:
-        raise AnchorFileError(f"{path}: YAML error: {str(exc).splitlines()[0]}") from None
+        data = load_yaml(read_text(path, "anchors file"), str(path))
+    except InputFileError as e:
+        raise AnchorFileError(str(e)) from None
     return parse_anchors(data, str(path))
 
 
@@ -168,6 +129,9 @@ def parse_anchors(mapping: Any, source: str = "anchors") -> AnchorSet:
                 raise AnchorFileError(f"{source}: anchor {key}.{c}: {v!r} is not a number")
             if not math.isfinite(v):
                 raise AnchorFileError(f"{source}: anchor {key}.{c}: {v!r} is not finite")
+            if abs(v) > MAX_COORDINATE_M:
+                raise AnchorFileError(f"{source}: anchor {key}.{c}: {v!r} m is beyond +-{MAX_COORDINATE_M:g} m "
+                                      "(positions are in metres)")
             coords.append(float(v))
         rows[key] = (coords[0], coords[1], coords[2])
     if len(rows) < MIN_ANCHORS:
@@ -178,10 +142,10 @@ def parse_anchors(mapping: Any, source: str = "anchors") -> AnchorSet:
 def save_anchors(path: str | Path, anchors: AnchorSet) -> None:
     """Write `anchors` in cfclient's format (round-trips through `load_anchors`)."""
     lines = [
-        f"{a}: {{x: {float(p[0])!r}, y: {float(p[1])!r}, z: {float(p[2])!r}}}"
+        f"{a}: {{x: {yaml_float(p[0])}, y: {yaml_float(p[1])}, z: {yaml_float(p[2])}}}"
         for a, p in sorted(zip(anchors.ids, anchors.positions))
     ]
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    write_text_atomic(path, "\n".join(lines) + "\n")  # never half an anchors file
 
 
 def flat_dimension(positions: np.ndarray) -> tuple[int, np.ndarray]:

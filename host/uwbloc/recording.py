@@ -4,10 +4,12 @@ documents every file and column; `uwbloc replay` and `uwbloc plot` read them bac
 from __future__ import annotations
 
 import csv
-import json
+import threading
 import time
 from pathlib import Path
 from typing import IO, Any
+
+from uwbloc.outputs import OutputError, flush_periodically, stop_flushing, write_json_atomic
 
 FORMAT = "uwbloc-recording"
 VERSION = 1
@@ -26,12 +28,25 @@ COLUMNS: dict[str, tuple[str, ...]] = {
 }
 
 
+def is_recording(folder: str | Path) -> bool:
+    """The folder holds a uwbloc recording: its meta.json says so."""
+    from uwbloc.inputs import InputFileError, load_json
+
+    meta = Path(folder) / "meta.json"
+    try:
+        data = load_json(meta, "meta.json") if meta.is_file() else None
+    except InputFileError:
+        return False
+    return isinstance(data, dict) and data.get("format") == FORMAT
+
+
 class RecordingError(OSError):
     """The recording folder cannot be written (one line, for the user)."""
 
 
 class CsvSink:
-    """One CSV file written row by row and flushed at least every `flush_every_s` seconds."""
+    """One CSV file written row by row; a timer flushes it within `flush_every_s` of a row, even
+    when no further row comes (outputs.flush_periodically)."""
 
     def __init__(self, path: str | Path, columns: tuple[str, ...], flush_every_s: float = 1.0) -> None:
         self.path = Path(path)
@@ -39,30 +54,53 @@ class CsvSink:
             self._file: IO[str] = open(self.path, "w", newline="")
         except OSError as e:
             raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
+        self._lock = threading.Lock()  # rows come from the run, flushes from the timer thread
         self._writer = csv.writer(self._file)
-        self._writer.writerow(columns)
         self._flush_every = flush_every_s
-        self._last_flush = time.monotonic()
+        self._dirty_since: float | None = None
+        self._write(lambda: self._writer.writerow(columns))
+        self.flush()
+        flush_periodically(self)
+
+    def _write(self, put: Any) -> None:
+        with self._lock:
+            try:
+                put()
+            except OSError as e:
+                raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
+            if self._dirty_since is None:
+                self._dirty_since = time.monotonic()
 
     def row(self, values: tuple[Any, ...] | list[Any]) -> None:
-        self._writer.writerow(values)
-        self._maybe_flush()
+        self._write(lambda: self._writer.writerow(values))
 
     def rows(self, rows: list[tuple[Any, ...]]) -> None:
-        self._writer.writerows(rows)
-        self._maybe_flush()
+        self._write(lambda: self._writer.writerows(rows))
 
-    def _maybe_flush(self) -> None:
-        now = time.monotonic()
-        if now - self._last_flush >= self._flush_every:
-            self._file.flush()
-            self._last_flush = now
+    def flush_if_due(self) -> None:
+        since = self._dirty_since
+        if since is not None and time.monotonic() - since >= self._flush_every * 0.75:
+            self.flush()
 
     def flush(self) -> None:
-        self._file.flush()
+        with self._lock:
+            if self._file.closed:
+                return
+            self._dirty_since = None
+            try:
+                self._file.flush()
+            except OSError as e:
+                raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
 
     def close(self) -> None:
-        self._file.close()
+        stop_flushing(self)
+        with self._lock:
+            if self._file.closed:
+                return
+            try:
+                self._file.close()
+            except OSError as e:
+                raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
 
 
 class Recorder:
@@ -73,9 +111,10 @@ class Recorder:
         self.folder = Path(folder)
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            (self.folder / "meta.json").write_text(json.dumps({"format": FORMAT, "version": VERSION, **meta}, indent=2))
-        except OSError as e:
-            raise RecordingError(f"cannot write the recording folder {self.folder}: {e.strerror or e}") from None
+            write_json_atomic(self.folder / "meta.json", {"format": FORMAT, "version": VERSION, **meta})
+        except (OSError, OutputError) as e:
+            raise RecordingError(f"cannot write the recording folder {self.folder}: "
+                                 f"{getattr(e, 'strerror', None) or e}") from None
         self._sinks = {name: CsvSink(self.folder / name, COLUMNS[name], flush_every_s) for name in files}
         self.closed = False
 
@@ -90,7 +129,7 @@ class Recorder:
             sink.flush()
 
     def write_json(self, name: str, data: dict[str, Any]) -> None:
-        (self.folder / name).write_text(json.dumps(data, indent=2, default=float))
+        write_json_atomic(self.folder / name, data)
 
     def close(self) -> None:
         if self.closed:

@@ -7,7 +7,6 @@ sees byte for byte what it would have polled from the Crazyflie.
 """
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -16,6 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
+from uwbloc.inputs import InputFileError, csv_rows
+from uwbloc.limits import MAX_LOG_SPAN_S, MAX_LOG_T_MS
+from uwbloc.outputs import replaced_when_done
 from uwbloc.link.transport import Clock, LinkError, Transport
 from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID
 
@@ -37,18 +39,16 @@ class RangeLog:
 
 def _rows(path: Path, header: tuple[str, ...]) -> tuple[list[str], list[tuple[int, list[str]]]]:
     try:
-        f = open(path, newline="")
-    except OSError as e:
-        raise InputError(f"{path}: {e.strerror or e}") from None
-    with f:
-        reader = csv.reader(f)
-        first = next(reader, None)
+        rows = csv_rows(path, path.name)
+        first = next(rows, None)
         if first is None:
             raise InputError(f"{path}: empty file (expected the header {','.join(header)})")
-        cols = [c.strip() for c in first]
+        cols = [c.strip() for c in first[1]]
         if tuple(cols[:len(header)]) != header:
             raise InputError(f"{path}: header is {','.join(cols)!r}, expected {','.join(header)!r}")
-        return cols, [(reader.line_num, row) for row in reader if row]
+        return cols, [(line, row) for line, row in rows if row]
+    except InputFileError as e:
+        raise InputError(str(e)) from None
 
 
 def _float(text: str, path: Path, line: int, column: str) -> float:
@@ -78,12 +78,19 @@ def load_ranges(path: str | Path, anchor_ids: tuple[int, ...]) -> RangeLog:
         dist = _float(row[2], path, line, "distance_m")
         if dist < 0 or dist > 65.535:
             raise InputError(f"{path}:{line}: distance_m {dist} is outside 0-65.535 m")
-        t.append(_float(row[0], path, line, "t_ms") / 1000)
+        t_ms = _float(row[0], path, line, "t_ms")
+        if not 0 <= t_ms <= MAX_LOG_T_MS:
+            raise InputError(f"{path}:{line}: t_ms {row[0].strip()} is outside 0-{MAX_LOG_T_MS:g} ms (the tag's clock)")
+        t.append(t_ms / 1000)
         a.append(aid)
         d.append(round(dist * 1000))
     if not t:
         raise InputError(f"{path}: no ranges")
     order = np.argsort(np.asarray(t), kind="stable")  # a tag logs in time order; be lenient
+    span = t[order[-1]] - t[order[0]]
+    if span > MAX_LOG_SPAN_S:
+        raise InputError(f"{path}: the ranges span {span:.0f} s (t_ms {t[order[0]] * 1e3:.0f} to "
+                         f"{t[order[-1]] * 1e3:.0f}), more than {MAX_LOG_SPAN_S:g} s: one flight per file")
     return RangeLog(np.asarray(t)[order], np.asarray(a)[order], np.asarray(d, dtype=np.int64)[order])
 
 
@@ -173,23 +180,24 @@ def run_replay(anchors: "AnchorSet", log: RangeLog, settings: "HostSettings", ou
 
     transport = ReplayTransport(log, anchors.ids)
     pipeline = HostPipeline(transport, anchors, settings)
-    sink = CsvSink(out, ("t_ms", "x_m", "y_m", "z_m"))
     record = RunRecord()
     duration = transport.t_end - transport.clock.now()
     t0 = transport.clock.now()
-    try:
-        for pose in pipeline.run(duration):
-            p = pose.position
-            sink.row((f"{pose.t * 1e3:.3f}", f"{p[0]:.5f}", f"{p[1]:.5f}", f"{p[2]:.5f}"))
-            if truth is not None:
-                tr = truth(pose.t)
-                if tr is not None:
-                    record.add(pose.t, p, pose.status, tr)
-            if progress is not None:
-                progress(pose.t - t0, duration)
-    finally:
-        sink.close()
-        pipeline.close()
+    with replaced_when_done(out) as partial:  # an earlier estimates file stays until this one is whole
+        sink = CsvSink(partial, ("t_ms", "x_m", "y_m", "z_m"))
+        try:
+            for pose in pipeline.run(duration):
+                p = pose.position
+                sink.row((f"{pose.t * 1e3:.3f}", f"{p[0]:.5f}", f"{p[1]:.5f}", f"{p[2]:.5f}"))
+                if truth is not None:
+                    tr = truth(pose.t)
+                    if tr is not None:
+                        record.add(pose.t, p, pose.status, tr)
+                if progress is not None:
+                    progress(pose.t - t0, duration)
+        finally:
+            sink.close()
+            pipeline.close()
     metrics: dict = {"source": "replay", "duration_s": duration}
     metrics.update(pipeline_metrics(pipeline, record, anchors, settings.localizer.range_std_m))
     metrics["anchors"] = anchor_counts(log, anchors.ids, pipeline)

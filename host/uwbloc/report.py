@@ -7,6 +7,7 @@ anchors {id: {success_rate, bad_readings, corrected, ...}}, and sim_speed_x for 
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,34 +18,97 @@ from uwbloc.estimate.crlb import crlb_rmse
 from uwbloc.metrics import ErrorStats
 
 
+class _ErrorSums:
+    """Exact running sums of the error vectors: count, RMSE, mean and max without keeping them."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.s = np.zeros(3)
+        self.ss = np.zeros(3)
+        self.max3 = 0.0
+
+    def add(self, err: np.ndarray) -> None:
+        self.n += 1
+        self.s += err
+        self.ss += err * err
+        self.max3 = max(self.max3, float(np.sqrt(err @ err)))
+
+    def merged(self, other: "_ErrorSums") -> "_ErrorSums":
+        out = _ErrorSums()
+        out.n, out.s, out.ss, out.max3 = self.n + other.n, self.s + other.s, self.ss + other.ss, \
+            max(self.max3, other.max3)
+        return out
+
+
 @dataclass
 class RunRecord:
-    """What a run collects as it goes, to be scored at the end."""
+    """What a run collects as it goes, to be scored at the end.
+
+    capacity None keeps every pose (replays, tuning: finite inputs). A capacity keeps at most that
+    many, evenly spread over the run (bounded.Decimated's rule), so a daemon runs in constant
+    memory; count, RMSE, mean and max error stay exact (running sums), the p95 and the bound's
+    path come from the kept poses."""
     t: list[float] = field(default_factory=list)
     est: list[np.ndarray] = field(default_factory=list)
     truth: list[tuple[float, float, float]] = field(default_factory=list)
     status: list[str] = field(default_factory=list)
+    capacity: int | None = None
+    status_counts: dict[str, int] = field(default_factory=dict)
+    seen: int = 0
+    _stride: int = 1
+    _t0: float | None = None
+    _warm: _ErrorSums = field(default_factory=_ErrorSums)   # poses of the first WARMUP_S
+    _settled: _ErrorSums = field(default_factory=_ErrorSums)
 
     def add(self, t: float, position: np.ndarray, status: str, truth: tuple[float, float, float] | None) -> None:
+        k = self.seen
+        self.seen += 1
+        self.status_counts[status] = self.status_counts.get(status, 0) + 1
+        if self._t0 is None:
+            self._t0 = t
+        if truth is not None:
+            err = np.asarray(position, dtype=float) - np.asarray(truth, dtype=float)
+            (self._warm if t < self._t0 + WARMUP_S else self._settled).add(err)
+        if k % self._stride:
+            return
         self.t.append(t)
         self.est.append(np.asarray(position, dtype=float))
         self.status.append(status)
         if truth is not None:
             self.truth.append(truth)
+        if self.capacity is not None and len(self.t) >= self.capacity:
+            for column in (self.t, self.est, self.status, self.truth):
+                del column[1::2]
+            self._stride *= 2
+
+    def error_sums(self, skip_warmup: bool) -> _ErrorSums:
+        return self._settled if skip_warmup else self._warm.merged(self._settled)
+
+
+#: The filter's convergence after the first pose, left out of the score of runs long enough.
+WARMUP_S = 1.0
 
 
 def _pct(values: list[float] | np.ndarray, q: float) -> float | None:
     return float(np.percentile(values, q)) if len(values) else None
 
 
-def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float = 1.0) -> dict[str, Any]:
+def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float = WARMUP_S) -> dict[str, Any]:
     """Error against truth and the bound, skipping the filter's first `warmup_s` (convergence)."""
     if not rec.truth:
         return {}
     t = np.asarray(rec.t)
-    keep = t >= t[0] + warmup_s if len(t) and t[-1] - t[0] > 2 * warmup_s else np.ones(len(t), bool)
+    skip = bool(len(t) and t[-1] - t[0] > 2 * warmup_s)
+    keep = t >= t[0] + warmup_s if skip else np.ones(len(t), bool)
     est, tru = np.asarray(rec.est)[keep], np.asarray(rec.truth)[keep]
     stats = ErrorStats.from_arrays(est, tru)
+    if rec.seen > len(rec.t):  # poses were dropped to bound memory: the exact sums for what they give
+        sums = rec.error_sums(skip)
+        n = sums.n
+        axis = np.sqrt(sums.ss / n)
+        stats = dataclasses.replace(stats, count=n, rmse_x=float(axis[0]), rmse_y=float(axis[1]),
+                                    rmse_z=float(axis[2]), rmse_3d=float(np.sqrt(sums.ss.sum() / n)),
+                                    max_3d=sums.max3, mean_error=tuple(float(x) for x in sums.s / n))
     out: dict[str, Any] = stats.to_dict()
     out["rmse_xy_per_axis_m"] = stats.rmse_xy_per_axis
     bound = crlb_rmse(anchors, tru[:: max(1, len(tru) // 2000)], sigma)
@@ -74,7 +138,7 @@ def pipeline_metrics(pipeline: Any, record: RunRecord, anchors: AnchorSet, sigma
                  "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
     m["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
                    for e in pipeline.events]
-    m["status"] = {s: record.status.count(s) for s in sorted(set(record.status))}
+    m["status"] = {s: record.status_counts[s] for s in sorted(record.status_counts)}
     return m
 
 
@@ -112,6 +176,10 @@ def table(m: dict[str, Any], title: str) -> str:
             rate = "-" if sr is None else f"{sr * 100:.1f}%"
             lines.append(f"  {aid:>6}  {rate:>7}  {a.get('bad_readings', 0):>12}"
                          f"  {a.get('corrected', 0):>9}  {_cm(a.get('bias_m')):>7}  {_cm(a.get('std_m')):>6}")
+    mem = m.get("memory_mb")
+    if mem:
+        early = f"{mem['after_60s']:.1f} MB after 60 s, " if mem.get("after_60s") is not None else ""
+        lines.append(f"  memory          resident {early}{mem['end']:.1f} MB at the end")
     if "sim_speed_x" in m:
         lines.append(f"  simulation      {m['sim_speed_x']:.1f}x real time")
     for ev in m.get("events", [])[:20]:

@@ -6,16 +6,17 @@
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from uwbloc.anchors import AnchorFileError, AnchorSet, parse_anchors
 from uwbloc.configfile import ConfigError, parse_dataclass
 from uwbloc.estimate.config import LocalizerConfig
+from uwbloc.inputs import InputFileError, load_yaml, load_yaml_file
+from uwbloc.limits import MAX_POLL_PERIOD_MS, MAX_REQUEST_TIMEOUT_MS, MAX_SIM_S
 from uwbloc.pipeline.attitude import AttitudeSettings
 from uwbloc.pipeline.poller import PollSettings
 from uwbloc.pipeline.runner import HostSettings
@@ -47,7 +48,7 @@ def default_text() -> str:
 
 
 def default_mapping() -> dict[str, Any]:
-    return yaml.safe_load(default_text())
+    return load_yaml(default_text(), "default scenario")  # type: ignore[no-any-return]
 
 
 def load_scenario(path: str | Path | None) -> Scenario:
@@ -56,15 +57,9 @@ def load_scenario(path: str | Path | None) -> Scenario:
         return parse_scenario(default_mapping(), "default scenario")
     p = Path(path)
     try:
-        text = p.read_text()
-    except OSError as e:
-        raise ConfigError(f"{p}: cannot read the scenario ({e.strerror or e})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"{p}: not valid YAML{where}") from None
+        data = load_yaml_file(p, "the scenario")
+    except InputFileError as e:
+        raise ConfigError(str(e)) from None
     return parse_scenario(data, str(p))
 
 
@@ -88,8 +83,8 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
     except AnchorFileError as e:
         raise ConfigError(str(e)) from None
     duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed") if k in data}, source)
-    if duration.duration_s <= 0:
-        raise ConfigError(f"{source}.duration_s: must be > 0")
+    if not 0 < duration.duration_s <= MAX_SIM_S:
+        raise ConfigError(f"{source}.duration_s: must be in (0, {MAX_SIM_S:g}] s")
 
     traj = _section(data, "trajectory", source)
     points = traj.pop("points", None) or []
@@ -100,6 +95,8 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
     failures = _failures(radio.pop("anchor_failures", None) or [], anchors, f"{source}.radio.anchor_failures")
     try:
         radio_model = parse_dataclass(RadioModel, radio, f"{source}.radio")
+    except ConfigError:
+        raise  # names its own key
     except ValueError as e:  # PhyMode's own checks
         raise ConfigError(f"{source}.radio.phy: {e}") from None
     _radio_checks(radio_model, f"{source}.radio")
@@ -144,8 +141,10 @@ def parse_host(d: dict[str, Any], where: str = "host", firmware: TagFirmware | N
     """The `host:` section: polling and attitude keys here, everything else is the localizer's."""
     d = dict(d)
     link = parse_dataclass(_HostLink, {k: d.pop(k) for k in ("poll_period_ms", "request_timeout_ms") if k in d}, where)
-    if link.poll_period_ms <= 0 or link.request_timeout_ms <= 0:
-        raise ConfigError(f"{where}: poll_period_ms and request_timeout_ms must be > 0")
+    if not 0 < link.poll_period_ms <= MAX_POLL_PERIOD_MS:
+        raise ConfigError(f"{where}.poll_period_ms: must be in (0, {MAX_POLL_PERIOD_MS:g}] ms")
+    if not 0 < link.request_timeout_ms <= MAX_REQUEST_TIMEOUT_MS:
+        raise ConfigError(f"{where}.request_timeout_ms: must be in (0, {MAX_REQUEST_TIMEOUT_MS:g}] ms")
     attitude = parse_dataclass(AttitudeSettings, d.pop("attitude", None) or {}, f"{where}.attitude")
     localizer = LocalizerConfig.from_mapping(d, where)
     return HostSettings(poll=PollSettings(link.poll_period_ms * 1e-3, link.request_timeout_ms * 1e-3),
@@ -173,7 +172,15 @@ def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> Trajecto
             raise ConfigError(f"{where}.points[{i}]: {p!r} is not three finite numbers") from None
     if t.kind == "waypoints" and len(pts) < 2:
         raise ConfigError(f"{where}.points: waypoints need at least 2 points")
+    for i in range(1, len(pts)):
+        if math.dist(pts[i - 1], pts[i]) < MIN_WAYPOINT_STEP_M:
+            raise ConfigError(f"{where}.points[{i}]: the same point as points[{i - 1}] "
+                              f"(waypoints at least {MIN_WAYPOINT_STEP_M * 100:g} cm apart)")
     return TrajectoryConfig(t.kind, t.center, t.radius_m, t.speed_mps, tuple(pts), t.yaw, t.yaw_deg)
+
+
+#: Consecutive waypoints closer than this are one point (the path has no direction there).
+MIN_WAYPOINT_STEP_M = 0.01
 
 
 @dataclass(frozen=True)

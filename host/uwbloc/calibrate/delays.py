@@ -20,6 +20,7 @@ from typing import Literal
 
 import numpy as np
 
+from uwbloc.outputs import write_text_atomic
 from uwbloc.protocol import SPEED_OF_LIGHT_MPS, TICK_HZ
 
 from .errors import CalibrationError
@@ -107,7 +108,4 @@ def write_host_config(path: str | Path, offsets_m: dict[int, float], note: str) 
             "# subtracted from every range of that anchor. Use with --config of sim, replay or run.\n"
             f"# {note}\n"
             f"host:\n  anchor_offsets_m: {{{body}}}\n")
-    try:
-        Path(path).write_text(text, encoding="utf-8")
-    except OSError as e:
-        raise CalibrationError(f"{path}: cannot write the host settings ({e.strerror or e})") from None
+    write_text_atomic(path, text)

@@ -3,9 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-
 from uwbloc.configfile import ConfigError
+from uwbloc.inputs import InputFileError, load_yaml_file
 from uwbloc.pipeline.runner import HostSettings
 from uwbloc.scenario import parse_host
 
@@ -20,13 +19,14 @@ def read_host_section(path: str) -> dict:
     """The `host:` mapping of a settings file, as written (validated by load_host_config)."""
     p = Path(path)
     try:
-        data = yaml.safe_load(p.read_text())
-    except OSError as e:
-        raise ConfigError(f"{p}: cannot read ({e.strerror or e})") from None
-    except yaml.YAMLError:
-        raise ConfigError(f"{p}: not valid YAML") from None
+        data = load_yaml_file(p, "host settings")
+    except InputFileError as e:
+        raise ConfigError(str(e)) from None
     if data is None:
         data = {}
     if not isinstance(data, dict) or set(data) - {"host"}:
         raise ConfigError(f"{p}: a host settings file is a mapping with one key, `host:`")
-    return dict(data.get("host") or {})
+    host = data.get("host") or {}
+    if not isinstance(host, dict):
+        raise ConfigError(f"{p}: host: expected a mapping of settings, got {type(host).__name__}")
+    return dict(host)

@@ -12,7 +12,9 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     from uwbloc.calibrate.errors import CalibrationError
     from uwbloc.configfile import ConfigError
     from uwbloc.estimate.types import BatchError
+    from uwbloc.inputs import InputFileError
     from uwbloc.link.transport import LinkError
+    from uwbloc.outputs import OutputError
     from uwbloc.pipeline.poller import PollError
     from uwbloc.protocol import ProtocolError
     from uwbloc.recording import RecordingError
@@ -20,5 +22,5 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     from uwbloc.tune.evaluate import TuneError
 
     return (UserError, AnchorFileError, ConfigError, BatchError, LinkError, PollError, ProtocolError,
-            RecordingError, InputError, CalibrationError, TuneError, FileNotFoundError, PermissionError,
+            RecordingError, InputError, CalibrationError, TuneError, InputFileError, OutputError, FileNotFoundError, PermissionError,
             IsADirectoryError)

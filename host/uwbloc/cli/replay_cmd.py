@@ -6,10 +6,13 @@ from pathlib import Path
 from typing import Any
 
 from uwbloc.anchors import load_anchors
+from uwbloc.outputs import check_paths
 from uwbloc.replay import load_ranges, load_truth, run_replay, truth_at
 from uwbloc.report import table
 
 from .config_file import load_host_config
+from .errors import UserError
+from .plot_cmd import replay_plots_dir
 from .progress import Progress
 from .sim_cmd import write_json
 
@@ -31,10 +34,19 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_paths({"--anchors": args.anchors, "--ranges": args.ranges, "--truth": args.truth, "--config": args.config},
+                {"--out": args.out, "--json": args.json},
+                {} if args.no_plots else {"the figures' folder": replay_plots_dir(args.out)})
     anchors = load_anchors(args.anchors)
     settings = load_host_config(args.config)
     log = load_ranges(args.ranges, anchors.ids)
-    truth = truth_at(*load_truth(args.truth)) if args.truth else None
+    truth = None
+    if args.truth:
+        times, positions = load_truth(args.truth)
+        if times[-1] < log.t_s[0] or times[0] > log.t_s[-1]:
+            raise UserError(f"--truth {args.truth} covers t_ms {times[0] * 1e3:.0f}-{times[-1] * 1e3:.0f}, the ranges "
+                            f"{log.t_s[0] * 1e3:.0f}-{log.t_s[-1] * 1e3:.0f}: no time in common, nothing to score")
+        truth = truth_at(times, positions)
     progress = Progress("replay", float(log.t_s[-1] - log.t_s[0]), enabled=not args.quiet)
     metrics = run_replay(anchors, log, settings, args.out, truth, lambda done, total: progress.update(done))
     progress.done()
@@ -43,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:  # the figures of the replay, next to its estimates (uwbloc plot)
         from uwbloc.plots import replay_data
 
-        from .plot_cmd import replay_plots_dir, write_plots
+        from .plot_cmd import write_plots
         name = f"{Path(args.ranges).resolve().parent.name}/{Path(args.ranges).name}"
         data = replay_data(name, anchors, log, args.out, args.truth, metrics, settings.localizer.method)
         write_plots(data, replay_plots_dir(args.out), listing=False, quiet=args.quiet)

@@ -2,22 +2,27 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
-from uwbloc.link.transport import Transport
+from uwbloc.bounded import DEFAULT_CAPACITY, resident_mb
+from uwbloc.limits import MAX_RUN_S
+from uwbloc.link.transport import LinkError, Transport
+from uwbloc.outputs import check_paths
 from uwbloc.pipeline.pose import Pose
 from uwbloc.pipeline.runner import HostPipeline
 from uwbloc.protocol import PROTO_VERSION
 from uwbloc.recording import CsvSink, Recorder
 from uwbloc.report import RunRecord, pipeline_metrics, table
 
+from .bounds import seconds
 from .config_file import load_host_config
 from .errors import UserError
+from .link_log import LinkLog
+from .recording_out import prepare_out
 from .sim_cmd import write_json
 
 POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_deg", "pitch_deg", "yaw_deg", "status")
@@ -27,36 +32,45 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("run", help="the host daemon: poll a Crazyflie, publish poses",
                        description="Poll a Crazyflie's distance table and attitude every 15 ms, localize and "
                                    "publish timestamped poses. URIs: sim:// (an in-process simulated Crazyflie, "
-                                   "real time), radio://0/80/2M/E7E7E7E7E7 (Crazyradio), udp://127.0.0.1:PORT "
+                                   "real time), sim://?fast (the same on simulated time, as fast as it computes), "
+                                   "radio://0/80/2M/E7E7E7E7E7 (Crazyradio), udp://127.0.0.1:PORT "
                                    "(cflib's UDP driver, e.g. to `uwbloc sim --serve-udp`).")
-    p.add_argument("--uri", required=True, help="sim://, radio://... or udp://HOST:PORT")
+    p.add_argument("--uri", required=True, help="sim://, sim://?fast, radio://... or udp://HOST:PORT")
     p.add_argument("--anchors", metavar="FILE", help="anchors file (required except for sim://)")
     p.add_argument("--scenario", metavar="FILE", help="sim:// only: the simulated arena (default: embedded)")
     p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section)")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--duration", type=seconds(MAX_RUN_S), metavar="S",
+                   help=f"stop after S seconds, at most {MAX_RUN_S:g} (default: until Ctrl-C or SIGTERM)")
     p.add_argument("--poses", metavar="FILE", help="stream poses as CSV to FILE ('-' for stdout)")
-    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
+    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR (a new or empty folder)")
+    p.add_argument("--force", action="store_true", help="with --out: replace the recording already in DIR")
     p.add_argument("--json", metavar="FILE", help="write the run's metrics as JSON when it ends")
     p.add_argument("--quiet", action="store_true", help="no status lines")
     p.set_defaults(func=run)
 
 
-def _sim_transport(args: argparse.Namespace) -> tuple[Transport, AnchorSet, Any]:
+SIM_URIS = ("sim://", "sim://?fast")
+
+
+def _sim_transport(args: argparse.Namespace, fast: bool) -> tuple[Transport, AnchorSet, Any]:
     from uwbloc.scenario import load_scenario
     from uwbloc.sim.arena import Arena
-    from uwbloc.sim.link import RealtimeSimTransport
+    from uwbloc.sim.link import RealtimeSimTransport, SimTransport
 
     sc = load_scenario(args.scenario)
     arena = Arena(sc.arena)
-    return RealtimeSimTransport(arena, sc.link, seed=sc.arena.seed + 1), sc.anchors, arena
+    arena.crazyflie.keep_rangings = False  # the daemon never reads them: constant memory
+    kind = SimTransport if fast else RealtimeSimTransport
+    return kind(arena, sc.link, seed=sc.arena.seed + 1), sc.anchors, arena
 
 
-def open_uri(args: argparse.Namespace) -> tuple[Transport, AnchorSet, Any]:
+def open_uri(args: argparse.Namespace, link_log: LinkLog) -> tuple[Transport, AnchorSet, Any]:
     uri: str = args.uri
-    if uri.startswith("sim://"):
-        if uri != "sim://":
-            raise UserError(f"--uri {uri}: the simulated Crazyflie is plain sim://")
-        transport, sim_anchors, arena = _sim_transport(args)
+    if uri.startswith("sim:"):
+        if uri not in SIM_URIS:
+            raise UserError(f"--uri {uri}: the simulated Crazyflie is sim:// (real time) or sim://?fast "
+                            "(simulated time, as fast as it computes)")
+        transport, sim_anchors, arena = _sim_transport(args, fast=uri.endswith("?fast"))
         return transport, load_anchors(args.anchors) if args.anchors else sim_anchors, arena
     if args.scenario:
         raise UserError("--scenario is for --uri sim:// only")
@@ -66,59 +80,100 @@ def open_uri(args: argparse.Namespace) -> tuple[Transport, AnchorSet, Any]:
     from uwbloc.link.uri import make_transport
 
     anchors = load_anchors(args.anchors)
-    logging.getLogger("uwbloc.link").setLevel(logging.ERROR)  # link events are printed below, once
+    # cflib logs every link error with a traceback, uwbloc.link each retry: one line per problem instead
+    link_log.install("cflib", "uwbloc.link")
     # A lost link (a Crazyflie reboot, a restarted simulator) is retried for 30 s, then fatal.
     transport = ReconnectingTransport(make_transport(uri), retry_for_s=30.0, retry_open=True,
-                                      on_event=None if args.quiet else _link_event)
+                                      on_event=lambda ev: _link_event(ev, link_log))
     return transport, anchors, None
 
 
-def _link_event(ev: Any) -> None:
+def _link_event(ev: Any, link_log: LinkLog) -> None:
     if ev.kind != "attempt_failed":  # retries every backoff step: the outcome is what matters
-        print(f"link {ev.kind.replace('_', ' ')}: {ev.message}", file=sys.stderr)
+        link_log.problem(f"link {ev.kind.replace('_', ' ')}: {ev.message}")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.duration is not None and not args.duration > 0:
-        raise UserError(f"--duration must be > 0 seconds, not {args.duration}")
+    check_paths({"--anchors": args.anchors, "--scenario": args.scenario, "--config": args.config},
+                {"--poses": args.poses, "--json": args.json}, {"--out": args.out})
     settings = load_host_config(args.config)
-    transport, anchors, arena = open_uri(args)
+    link_log = LinkLog(quiet=args.quiet)
+    try:
+        return _run(args, settings, link_log)
+    finally:
+        link_log.uninstall()
+
+
+def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
+    if args.force and not args.out:
+        raise UserError("--force goes with --out")
+    transport, anchors, arena = open_uri(args, link_log)
+    if args.out:  # every input read and checked: only now may an older recording go
+        prepare_out(args.out, args.force)
+    if args.duration is not None and hasattr(transport, "stop_at"):
+        transport.stop_at = time.monotonic() + args.duration  # reconnecting ends with the run
     recorder = None
     if args.out:
         recorder = Recorder(args.out, {"source": f"run {args.uri}", "proto_version": PROTO_VERSION})
         save_anchors(Path(args.out) / "anchors.yaml", anchors)
     poses = _pose_sink(args.poses)
     quiet = args.quiet
+    t0 = transport.clock.now()  # status and event lines count from here, as the recording does not
     pipeline = HostPipeline(transport, anchors, settings, recorder,
-                            on_event=None if quiet else lambda e: print(f"t={e.t:7.2f} s  {e.message}", file=sys.stderr))
-    record = RunRecord()
+                            on_event=None if quiet else lambda e: print(f"t={e.t - t0:7.2f} s  {e.message}",
+                                                                        file=sys.stderr))
+    record = RunRecord(capacity=DEFAULT_CAPACITY)
+
     def truth_at(t: float) -> Any:
         return arena.crazyflie.truth(transport.arena_time(t))[0]  # type: ignore[attr-defined]
     truth = truth_at if arena is not None else None
     last_status = time.monotonic()
     wall0 = time.monotonic()
-    interrupted = False
+    memory: dict[str, float | None] = {"after_60s": None, "end": None}
+    stopped: KeyboardInterrupt | None = None
+    link_error: LinkError | None = None
+    t_last = t0
     try:
         for pose in pipeline.run(args.duration):
             if poses is not None:
                 poses.row(_pose_row(pose))
             record.add(pose.t, pose.position, pose.status, truth(pose.t) if truth else None)
+            t_last = pose.t
+            if memory["after_60s"] is None and pose.t - t0 >= 60.0:
+                memory["after_60s"] = resident_mb()
             if not quiet and time.monotonic() - last_status >= 1.0:
                 last_status = time.monotonic()
                 p = pose.position
-                print(f"t={time.monotonic() - wall0:7.1f} s  x {p[0]:6.3f}  y {p[1]:6.3f}  z {p[2]:6.3f} m  "
+                print(f"t={pose.t - t0:7.1f} s  x {p[0]:6.3f}  y {p[1]:6.3f}  z {p[2]:6.3f} m  "
                       f"{pipeline.stats.update_rate_hz:5.1f} poses/s  {pose.status}", file=sys.stderr)
-    except KeyboardInterrupt:
-        interrupted = True
+    except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM (main.Terminated)
+        stopped = e
+    except LinkError as e:  # the link gave up: what was measured until then still counts
+        link_error = e
     finally:
         pipeline.close()
         if poses is not None:
             poses.close()
-    metrics: dict[str, Any] = {"source": args.uri, "wall_s": time.monotonic() - wall0}
+    memory["end"] = resident_mb()
+    metrics: dict[str, Any] = {"source": args.uri, "wall_s": time.monotonic() - wall0, "run_s": t_last - t0}
     metrics.update(pipeline_metrics(pipeline, record, anchors, settings.localizer.range_std_m))
-    print(table(metrics, f"uwbloc run: {args.uri}, {metrics['poses']} poses in {metrics['wall_s']:.1f} s"))
+    if memory["end"] is not None:
+        metrics["memory_mb"] = memory
+    if link_log.counts:
+        metrics["link_problems"] = link_log.counts
+    print(table(metrics, f"uwbloc run: {args.uri}, {metrics['poses']} poses in {metrics['run_s']:.1f} s "
+                         f"({metrics['wall_s']:.1f} s of wall time)"))
+    repeats = link_log.repeats_line()
+    if repeats and not quiet:
+        print(repeats, file=sys.stderr)
     write_json(metrics, args.json)
-    return 130 if interrupted else 0
+    if recorder is not None:
+        recorder.write_json("metrics.json", metrics)
+    if link_error is not None:
+        raise link_error
+    if stopped is not None:
+        raise stopped
+    return 0
 
 
 class _StdoutSink:

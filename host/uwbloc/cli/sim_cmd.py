@@ -6,15 +6,18 @@ import dataclasses
 import json
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 from uwbloc.anchors import load_anchors
 from uwbloc.estimate.config import describe
+from uwbloc.limits import MAX_SIM_S
+from uwbloc.outputs import check_paths, write_json_atomic
 from uwbloc.scenario import Scenario, default_text, load_scenario
 
+from .bounds import seconds
 from .config_file import load_host_config, read_host_section
 from .errors import UserError
+from .recording_out import prepare_out
 from uwbloc.sim.session import SimSession
 
 
@@ -25,10 +28,13 @@ def add_parser(sub: Any) -> None:
                                    "truth and the Cramer-Rao bound. Without --scenario: the embedded default "
                                    "(6 anchors in a 6 x 6 x 3 m room, a 30 s figure-8 at 1 m).")
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (see --print-scenario)")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
+    p.add_argument("--duration", type=seconds(MAX_SIM_S), metavar="S",
+                   help=f"simulated seconds, at most {MAX_SIM_S:g} (overrides the scenario); with --serve-udp: "
+                        "real seconds (default: until Ctrl-C)")
     p.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
     p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
-    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
+    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR (a new or empty folder)")
+    p.add_argument("--force", action="store_true", help="with --out: replace the recording already in DIR")
     p.add_argument("--anchors", metavar="FILE", help="anchors file the host uses (e.g. from `uwbloc calibrate`); "
                                                      "the simulated anchors stay where the scenario puts them")
     p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section), replacing the scenario's")
@@ -44,8 +50,8 @@ def add_parser(sub: Any) -> None:
 
 def apply_overrides(sc: Scenario, duration: float | None, seed: int | None) -> Scenario:
     if duration is not None:
-        if not duration > 0:
-            raise UserError(f"--duration must be > 0 seconds, not {duration}")
+        if not 0 < duration <= MAX_SIM_S:
+            raise UserError(f"--duration: {duration:g} s is outside (0, {MAX_SIM_S:g}] s of simulated time")
         sc = dataclasses.replace(sc, duration_s=duration)
     if seed is not None:
         sc = dataclasses.replace(sc, arena=dataclasses.replace(sc.arena, seed=seed))
@@ -55,14 +61,10 @@ def apply_overrides(sc: Scenario, duration: float | None, seed: int | None) -> S
 def write_json(metrics: dict[str, Any], target: str | None) -> None:
     if target is None:
         return
-    text = json.dumps(metrics, indent=2, default=float)
     if target == "-":
-        print(text)
+        print(json.dumps(metrics, indent=2, default=float))
         return
-    try:
-        Path(target).write_text(text + "\n")
-    except OSError as e:
-        raise UserError(f"cannot write {target}: {e.strerror or e}") from None
+    write_json_atomic(target, metrics)
 
 
 def serve_udp(sc: Scenario, port: int, duration: float | None, quiet: bool) -> int:
@@ -94,14 +96,26 @@ def run(args: argparse.Namespace) -> int:
     if args.print_host_config:
         sys.stdout.write(describe())
         return 0
+    if args.serve_udp is not None:
+        ignored = [name for name, v in (("--out", args.out), ("--json", args.json), ("--anchors", args.anchors),
+                                        ("--config", args.config), ("--force", args.force)) if v]
+        if ignored:
+            raise UserError(f"--serve-udp serves the simulated Crazyflie only; {', '.join(ignored)}: options of "
+                            "the client (`uwbloc run --uri udp://...`)")
+        return serve_udp(apply_overrides(load_scenario(args.scenario), None, args.seed), args.serve_udp,
+                         args.duration, args.quiet)
+    check_paths({"--scenario": args.scenario, "--anchors": args.anchors, "--config": args.config},
+                {"--json": args.json}, {"--out": args.out})
+    if args.force and not args.out:
+        raise UserError("--force goes with --out")
     sc = apply_overrides(load_scenario(args.scenario), args.duration, args.seed)
     if args.config:
         # The recording's meta.json keeps the settings the run used (uwbloc tune starts there).
         sc = dataclasses.replace(sc, host=load_host_config(args.config),
                                  mapping={**sc.mapping, "host": read_host_section(args.config)})
-    if args.serve_udp is not None:
-        return serve_udp(sc, args.serve_udp, args.duration, args.quiet)
     host_anchors = load_anchors(args.anchors) if args.anchors else None
+    if args.out:  # every input read and checked: only now may an older recording go
+        prepare_out(args.out, args.force)
     session = SimSession(sc, out=args.out, quiet=args.quiet, host_anchors=host_anchors)
     metrics = session.run()
     print(session.summary(metrics))

@@ -6,12 +6,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from uwbloc.plots.data import recorded_host_mapping
 from uwbloc.tune import BY_METHOD, TuneResult, tune_recording, write_config
 
-from .config_file import load_host_config
+from .config_file import load_host_config, read_host_section
 from .sim_cmd import write_json
 
 
@@ -41,7 +39,7 @@ def base_mapping(path: str | None, recording: str) -> tuple[dict[str, Any], str]
     reader as --config everywhere), else the recording's scenario, else the defaults."""
     if path is not None:
         load_host_config(path)
-        return dict((yaml.safe_load(Path(path).read_text()) or {}).get("host") or {}), path
+        return read_host_section(path), path
     recorded = recorded_host_mapping(recording)
     if recorded is not None:
         return recorded, "the host section of the recording's scenario (meta.json)"

@@ -257,6 +257,9 @@ class CflibTransport(Transport):
         low = reason.lower()
         if "refused" in low:
             return LinkError(f"{where}: connection refused, nothing listens on that port ({hint})")
+        if isinstance(self._parsed, UdpUri) and ("name or service not known" in low or "name resolution" in low
+                                                 or "nodename nor servname" in low):
+            return LinkError(f"{where}: host {self._parsed.host!r} not found (a typo in the URI, or no network?)")
         if "too many packets lost" in low:
             return LinkError(f"{where}: no answer from the Crazyflie ({hint})")
         if "cannot find" in low and "crazyradio" in low:  # unplugged since check_dongle looked
@@ -510,6 +513,8 @@ class ReconnectingTransport(Transport):
         self.retry_open = retry_open
         self.on_event = on_event
         self.stats = ReconnectStats()
+        #: time.monotonic() after which no reconnection is tried (a run's --duration ends there)
+        self.stop_at: float | None = None
 
     @property
     def clock(self) -> Clock:
@@ -558,12 +563,16 @@ class ReconnectingTransport(Transport):
         attempt = 0
         last = reason
         while True:
-            remaining = None if self.retry_for_s is None else self.retry_for_s - (time.monotonic() - t0)
+            now = time.monotonic()
+            ends = [t for t in (None if self.retry_for_s is None else t0 + self.retry_for_s, self.stop_at)
+                    if t is not None]
+            remaining = min(ends) - now if ends else None
             if remaining is not None and remaining <= 0:
-                self.stats.last_outage_s = time.monotonic() - t0
+                self.stats.last_outage_s = now - t0
                 self._emit("gave_up", attempt, t0, last)
-                raise LinkError(f"{self.uri}: link lost and not restored after {attempt} attempt(s) in "
-                                f"{time.monotonic() - t0:.1f} s: {last}")
+                why = "before the end of the run" if self.stop_at is not None and min(ends) == self.stop_at \
+                    else f"after {attempt} attempt(s) in {now - t0:.1f} s"
+                raise LinkError(f"{self.uri}: link lost and not restored {why}: {last}")
             attempt += 1
             self.stats.attempts += 1
             try:
@@ -572,8 +581,8 @@ class ReconnectingTransport(Transport):
                 last = str(e)
                 self._emit("attempt_failed", attempt, t0, last)
                 pause = delay
-                if self.retry_for_s is not None:  # never sleep past the deadline
-                    pause = min(delay, max(0.0, self.retry_for_s - (time.monotonic() - t0)))
+                if remaining is not None:  # never sleep past the deadline
+                    pause = min(delay, max(0.0, remaining - (time.monotonic() - now)))
                 time.sleep(pause)
                 delay = min(delay * 2, max_delay)
                 continue

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uwbloc.bounded import Decimated
 from uwbloc.link.transport import LinkError, Transport
 from uwbloc.protocol import (DISTANCES_PER_PAGE, PROTO_VERSION, AppAttitude, AppConfig, AppConfigSet, AppDistances,
                              AppError, AppPoll, AppStats, AppType, PollKind, ProtocolError, decode_app)
@@ -53,7 +54,7 @@ class PollStats:
     skipped: int = 0
     timeouts: int = 0
     bad_replies: int = 0
-    lateness_s: list[float] = field(default_factory=list)
+    lateness_s: list[float] = field(default_factory=Decimated)  # bounded: runs last hours
     t_first: float | None = None
     t_last: float | None = None
 

@@ -7,12 +7,14 @@ udp://, and the replay of a recording).
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from uwbloc.anchors import AnchorSet
+from uwbloc.bounded import Decimated
 from uwbloc.estimate.config import LocalizerConfig
 from uwbloc.estimate.localizer import Localizer
 from uwbloc.estimate.status import AnchorMonitor, StatusEvent
@@ -24,6 +26,8 @@ from .attitude import Attitude, AttitudeSettings, correct
 from .poller import Poller, PollSettings, Snapshot
 from .pose import Pose
 
+#: Status events kept for the metrics (the newest); a flapping anchor must not fill the memory.
+MAX_EVENTS_KEPT = 1000
 # Age readings arrive in whole milliseconds (truncated): on average half a millisecond more.
 _AGE_ROUNDING_S = 0.0005
 
@@ -41,8 +45,9 @@ class HostSettings:
 class RunStats:
     poses: int = 0
     ok_poses: int = 0
-    latency_s: list[float] = field(default_factory=list)
-    processing_s: list[float] = field(default_factory=list)
+    # Samples for the percentiles, bounded: a daemon runs for hours (uwbloc.bounded).
+    latency_s: list[float] = field(default_factory=Decimated)
+    processing_s: list[float] = field(default_factory=Decimated)
     t_first: float | None = None
     t_last: float | None = None
 
@@ -65,7 +70,7 @@ class HostPipeline:
         self.localizer = Localizer(settings.localizer, anchors)
         self.monitor = AnchorMonitor(anchors.ids, settings.localizer.monitor)
         self.stats = RunStats()
-        self.events: list[StatusEvent] = []
+        self.events: deque[StatusEvent] = deque(maxlen=MAX_EVENTS_KEPT)  # the latest; all go to callbacks
         self._on_event = on_event
         self._callbacks: list[Callable[[Pose], None]] = []
         self._attitude: Attitude | None = None

@@ -4,7 +4,6 @@ replay.py's own loaders. A bad file ends in `InputError` naming it; a missing op
 one with a header and no rows (no truth in a real flight), is None plus a note saying so."""
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from uwbloc.anchors import AnchorSet, load_anchors
+from uwbloc.inputs import InputFileError, load_json
 from uwbloc.recording import COLUMNS, FORMAT
 from uwbloc.replay import InputError, RangeLog, _rows, load_ranges, load_truth, truth_at
 
@@ -111,9 +111,9 @@ def _folder(folder: str | Path) -> tuple[Path, dict[str, Any], AnchorSet]:
     if not meta_path.is_file():
         raise InputError(f"{meta_path}: missing (is {d} a recording from `uwbloc sim --out` or `run --out`?)")
     try:
-        meta = json.loads(meta_path.read_text())
-    except (OSError, ValueError) as e:
-        raise InputError(f"{meta_path}: not valid JSON ({e})") from None
+        meta = load_json(meta_path, "meta.json")
+    except InputFileError as e:
+        raise InputError(str(e)) from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise InputError(f"{meta_path}: not a uwbloc recording (format is not {FORMAT!r})")
     anchors_path = d / "anchors.yaml"
@@ -165,9 +165,9 @@ def load_recording(folder: str | Path) -> RunData:
     metrics = None
     if (d / "metrics.json").is_file():
         try:
-            metrics = json.loads((d / "metrics.json").read_text())
-        except ValueError as e:
-            raise InputError(f"{d / 'metrics.json'}: not valid JSON ({e})") from None
+            metrics = load_json(d / "metrics.json", "metrics.json")
+        except InputFileError as e:
+            raise InputError(str(e)) from None
     return RunData(
         name=d.resolve().name, source=str(meta.get("source", "?")), anchors=anchors, estimates=estimates,
         truth=_truth(truth_table), poses=_optional(d, "poses.csv", notes),

@@ -7,6 +7,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from uwbloc.outputs import write_text_atomic
+
 from .analysis import Skip, position_errors
 from .data import RunData
 from .render import Rendered
@@ -109,5 +111,5 @@ def write_index(data: RunData, rendered: Rendered) -> Path:
             + (f"<h2>notes on the files</h2><ul class=note>{notes}</ul>" if notes else "")
             + "</body></html>\n")
     path = out / "index.html"
-    path.write_text(page)
+    write_text_atomic(path, page)
     return path

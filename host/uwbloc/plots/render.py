@@ -42,6 +42,11 @@ FIGURES: tuple[FigureSpec, ...] = (
 )
 
 
+def figure_names() -> tuple[str, ...]:
+    """The file stems of every figure (what a re-recording must not leave behind)."""
+    return tuple(spec.name for spec in FIGURES)
+
+
 @dataclass
 class Rendered:
     out: Path

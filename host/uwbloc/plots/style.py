@@ -2,11 +2,14 @@
 colours that stay the same from figure to figure, titles that name the run."""
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Literal
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from uwbloc.outputs import write_bytes_atomic
 
 from .data import RunData
 
@@ -44,5 +47,7 @@ def cm(x: float) -> str:
 
 
 def save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, format=path.suffix[1:])
+    image = io.BytesIO()
+    fig.savefig(image, format=path.suffix[1:])
+    write_bytes_atomic(path, image.getvalue())  # a crash leaves the old figure or the new one
     return path

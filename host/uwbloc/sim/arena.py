@@ -81,6 +81,7 @@ class SimCrazyflie:
         self.node.on_delivered = self._log_ranging
         self.attitude = OnboardAttitude(self.trajectory, cfg.attitude, arena.rng)
         self.rangings: list[Ranging] = []
+        self.keep_rangings = True  # long runs turn this off and watch on_ranging instead (memory)
         self.on_ranging: Callable[[Ranging], None] | None = None
         self._seq = 0
 
@@ -90,7 +91,8 @@ class SimCrazyflie:
             self._seq = seq
             target, mm, _ = self.engine.last_result
             r = Ranging(self.arena.loop.now, target, mm)
-            self.rangings.append(r)
+            if self.keep_rangings:
+                self.rangings.append(r)
             if self.on_ranging is not None:
                 self.on_ranging(r)
 

@@ -56,6 +56,10 @@ class SimTransport(Transport):
     def open(self) -> None:
         self._open = True
 
+    def arena_time(self, t: float) -> float:
+        """The arena's time at time t of this link's clock (for pairing poses with truth)."""
+        return t
+
     def close(self) -> None:
         self._open = False
 

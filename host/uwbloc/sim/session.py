@@ -7,9 +7,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from uwbloc.anchors import AnchorSet, save_anchors
+from uwbloc.bounded import DEFAULT_CAPACITY
 from uwbloc.configfile import ConfigError
 from uwbloc.estimate.status import StatusEvent
 from uwbloc.pipeline.runner import HostPipeline
@@ -21,6 +20,7 @@ from uwbloc.truth import TruthCache
 
 from .arena import Arena, Ranging
 from .link import SimTransport
+from .ranging_errors import RangingErrors
 
 
 class SimSession:
@@ -40,16 +40,19 @@ class SimSession:
             self.recorder = Recorder(out, {"source": "sim", "scenario": scenario.mapping,
                                            "proto_version": PROTO_VERSION})
             save_anchors(Path(out) / "anchors.yaml", self.host_anchors)
-            self.arena.crazyflie.on_ranging = self._record_ranging
+        self.ranging_errors = RangingErrors(scenario.anchors, self.arena.crazyflie.trajectory.position_tuple)
+        self.arena.crazyflie.keep_rangings = False  # summed as they come: constant memory
+        self.arena.crazyflie.on_ranging = self._on_ranging
         self.pipeline = HostPipeline(self.transport, self.host_anchors, scenario.host, self.recorder,
                                      on_event=self._print_event)
         self.truth = TruthCache(self.arena.crazyflie.truth)
-        self.record = RunRecord()
+        self.record = RunRecord(capacity=DEFAULT_CAPACITY)
         self.wall_s = 0.0
 
-    def _record_ranging(self, r: Ranging) -> None:
-        assert self.recorder is not None
-        self.recorder.row("ranges.csv", (f"{r.t * 1e3:.3f}", r.anchor_id, f"{r.distance_mm / 1000:.3f}"))
+    def _on_ranging(self, r: Ranging) -> None:
+        self.ranging_errors.add(r)
+        if self.recorder is not None:
+            self.recorder.row("ranges.csv", (f"{r.t * 1e3:.3f}", r.anchor_id, f"{r.distance_mm / 1000:.3f}"))
 
     def _print_event(self, ev: StatusEvent) -> None:
         if not self.quiet:
@@ -85,24 +88,12 @@ class SimSession:
             pages = self.pipeline.poller.stats_pages()
         except Exception:  # the deck's statistics are a bonus; the run stands without them
             pages = []
-        cf = self.arena.crazyflie
-        good = [r for r in cf.rangings if r.distance_mm > 0]
-        by_anchor: dict[int, np.ndarray] = {}
-        if good:
-            ids = np.array([r.anchor_id for r in good])
-            tag = np.array([cf.trajectory.position_tuple(r.t) for r in good])
-            positions = dict(zip(self.scenario.anchors.ids, self.scenario.anchors.positions))
-            where = np.array([positions[a] for a in ids])
-            err = np.array([r.distance_mm for r in good]) / 1000 - np.linalg.norm(tag - where, axis=1)
-            by_anchor = {a: err[ids == a] for a in set(ids.tolist())}
         host_corrections = self.pipeline.localizer.correction.counts \
             if hasattr(self.pipeline.localizer.correction, "counts") else None
         for page in pages:
             for e in page.entries:
                 if e.anchor_id == 0:
                     continue
-                err = by_anchor.get(e.anchor_id, np.zeros(0))
-                inl = err[np.abs(err) < 0.3] if err.size else err
                 corrected = e.corrections
                 if host_corrections is not None:
                     corrected += int(host_corrections[self.host_anchors.ids.index(e.anchor_id)])
@@ -111,9 +102,7 @@ class SimSession:
                     "bad_readings": e.failures,
                     "success_rate": 1 - e.failures / e.rangings if e.rangings else None,
                     "corrected": corrected,
-                    "bias_m": float(inl.mean()) if inl.size else None,
-                    "std_m": float(inl.std()) if inl.size else None,
-                    "outlier_share": float(np.mean(np.abs(err) >= 0.3)) if err.size else None,
+                    **self.ranging_errors.stats(e.anchor_id),
                 }
         return out
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from uwbloc.configfile import ConfigError
+from uwbloc.outputs import write_text_atomic
 from uwbloc.scenario import parse_host
 
 from .evaluate import Evaluator, Score, TuneError
@@ -113,10 +114,7 @@ def write_config(path: str | Path, result: TuneResult) -> None:
               f"# read by `uwbloc sim|replay|run --config {Path(path).name}`\n")
     body = yaml.safe_dump({"host": result.best_mapping}, sort_keys=False, default_flow_style=False)
     p = Path(path)
-    try:
-        p.write_text(header + body)
-    except OSError as e:
-        raise TuneError(f"cannot write {p}: {e.strerror or e}") from None
+    write_text_atomic(p, header + body)
     back = load_host_config(str(p)).localizer
     expected = parse_host(result.best_mapping, "host").localizer
     if back != expected:

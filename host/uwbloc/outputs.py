@@ -1,0 +1,217 @@
+"""Writing files for the user without destroying anything.
+
+- `check_paths` refuses, before anything is written, an output that resolves (symlinks,
+  relative paths, hard links) to an input or to another output, and any path inside a folder
+  that an output fills (a recording).
+- `write_text_atomic` / `write_json_atomic` write to a temporary file beside the target and
+  rename it into place, so a crash or a full disk leaves the old file or the new one, never half
+  of one; a symlinked target keeps its link and gets the new content.
+- `prepare_recording_dir` lets a recording go only into a new or empty folder, or, with
+  `force`, over an older recording, whose files are removed first (no stale file beside new ones).
+- `flush_periodically` flushes registered writers from a timer thread, so rows written before a
+  silence reach the disk within a second even when no further row comes.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+import threading
+import time
+import weakref
+from collections.abc import Iterable, Iterator, Mapping
+from pathlib import Path
+from typing import Any, Protocol
+
+STDOUT = "-"
+
+
+class OutputError(ValueError):
+    """An output cannot go where it was asked to; the message is one line naming both paths."""
+
+
+def _real(path: str | Path) -> Path:
+    return Path(os.path.realpath(os.path.expanduser(str(path))))
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    if a == b:
+        return True
+    try:
+        return os.path.samefile(a, b)  # hard links
+    except OSError:
+        return False
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path != folder and folder in path.parents
+
+
+def check_paths(inputs: Mapping[str, str | Path | None], outputs: Mapping[str, str | Path | None],
+                output_dirs: Mapping[str, str | Path | None] = {}) -> None:
+    """Raise OutputError when an output is an input, two outputs are one file, or an input or
+    another output lies inside an output folder. Keys are what the user typed (e.g. "--out");
+    None and "-" (stdout) are skipped."""
+    def named(m: Mapping[str, str | Path | None]) -> list[tuple[str, str, Path]]:
+        return [(k, str(v), _real(v)) for k, v in m.items() if v is not None and str(v) != STDOUT]
+
+    ins, outs, dirs = named(inputs), named(outputs), named(output_dirs)
+    for label, text, real in outs + dirs:
+        for in_label, in_text, in_real in ins:
+            if _same_file(real, in_real):
+                raise OutputError(f"{label} {text} is the input {in_label} {in_text}: refusing to overwrite it "
+                                  "(write somewhere else)")
+    everything = outs + dirs
+    for i, (label, text, real) in enumerate(everything):
+        for label2, text2, real2 in everything[i + 1:]:
+            if _same_file(real, real2):
+                raise OutputError(f"{label} {text} and {label2} {text2} are the same file: one would replace the other")
+    for label, text, real in dirs:
+        for other_label, other_text, other_real in ins + outs:
+            if _inside(other_real, real):
+                raise OutputError(f"{other_label} {other_text} is inside {text}, the folder {label} fills: "
+                                  "choose a path outside it")
+
+
+# --- atomic writes ------------------------------------------------------------------------------
+
+def _reason(e: OSError) -> str:
+    return e.strerror or type(e).__name__
+
+
+def _mode_for(target: Path) -> int:
+    """The permissions the new file gets: the old file's, else what open() would give."""
+    try:
+        return target.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file and a rename (see the module doc)."""
+    target = _real(path)
+    if target.is_dir():
+        raise OutputError(f"cannot write {path}: it is a folder")
+    mode = _mode_for(target)
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+        tmp = None
+    except OSError as e:
+        raise OutputError(f"cannot write {path}: {_reason(e)}") from None
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+
+
+@contextlib.contextmanager
+def replaced_when_done(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside `path` to write to; renamed onto `path` when the block ends without
+    an error, removed when it raises: a failed run leaves the old file as it was."""
+    target = _real(path)
+    if target.is_dir():
+        raise OutputError(f"cannot write {path}: it is a folder")
+    try:
+        fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        os.close(fd)
+    except OSError as e:
+        raise OutputError(f"cannot write {path}: {_reason(e)}") from None
+    tmp = Path(name)
+    try:
+        yield tmp
+        os.chmod(tmp, _mode_for(target))
+        os.replace(tmp, target)
+    except OSError as e:
+        raise OutputError(f"cannot write {path}: {_reason(e)}") from None
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_json_atomic(path: str | Path, data: Any) -> None:
+    write_text_atomic(path, json.dumps(data, indent=2, default=float) + "\n")
+
+
+# --- recording folders ------------------------------------------------------------------------
+
+def prepare_recording_dir(folder: str | Path, force: bool, recording_files: Iterable[str],
+                          is_recording: bool) -> None:
+    """Make `folder` ready for a new recording: a new or empty folder as it is; an older recording
+    (is_recording) only with `force`, its `recording_files` removed first; anything else refused."""
+    d = Path(folder)
+    if d.exists() and not d.is_dir():
+        raise OutputError(f"--out {folder}: is a file, not a folder")
+    if not d.exists():
+        return
+    try:
+        present = [p.name for p in d.iterdir()]
+    except OSError as e:
+        raise OutputError(f"--out {folder}: cannot look inside ({_reason(e)})") from None
+    if not present:
+        return
+    if not is_recording:
+        raise OutputError(f"--out {folder}: the folder is not empty and holds no recording: choose a new folder")
+    if not force:
+        raise OutputError(f"--out {folder}: holds a recording already: --force replaces it, or choose a new folder")
+    for name in set(recording_files) & set(present):
+        p = d / name
+        try:
+            if p.is_file() or p.is_symlink():
+                p.unlink()
+        except OSError as e:
+            raise OutputError(f"--out {folder}: cannot remove the old {name} ({_reason(e)})") from None
+
+
+# --- flushing on a timer ----------------------------------------------------------------------
+
+class Flushable(Protocol):
+    def flush_if_due(self) -> None: ...
+
+
+_TICK_S = 0.25
+_registered: "weakref.WeakSet[Any]" = weakref.WeakSet()
+_lock = threading.Lock()
+_thread: threading.Thread | None = None
+
+
+def _flusher() -> None:
+    while True:
+        time.sleep(_TICK_S)
+        with _lock:
+            items = list(_registered)
+        for item in items:
+            try:
+                item.flush_if_due()
+            except (OSError, ValueError):  # closed under us, or a full disk the writer reports itself
+                pass
+
+
+def flush_periodically(item: Flushable) -> None:
+    """Call item.flush_if_due() every quarter second until the item is garbage or unregistered."""
+    global _thread
+    with _lock:
+        _registered.add(item)
+        if _thread is None:
+            _thread = threading.Thread(target=_flusher, name="uwbloc flush", daemon=True)
+            _thread.start()
+
+
+def stop_flushing(item: Flushable) -> None:
+    with _lock:
+        _registered.discard(item)
