@@ -27,6 +27,8 @@ MAX_COORDINATE_M = 1000.0
 _COORDS = ("x", "y", "z")
 # Relative spread below which a direction counts as collapsed (coplanar / collinear anchors).
 _FLAT_TOLERANCE = 1e-3
+# An anchor this many times farther from the rest than they span is a typo, not a room.
+_STRAY_RATIO = 20.0
 
 
 class AnchorFileError(ValueError):
@@ -166,6 +168,19 @@ def flat_dimension(positions: np.ndarray) -> tuple[int, np.ndarray]:
     return rank, vt[-1]
 
 
+def _check_no_stray(anchors: AnchorSet) -> None:
+    """One anchor far away from all the others (a typo) makes them look flat or collinear next to
+    it; name it instead."""
+    pos = anchors.positions
+    for k, a in enumerate(anchors.ids):
+        others = np.delete(pos, k, axis=0)
+        near = float(np.min(np.linalg.norm(others - pos[k], axis=1)))
+        span = float(np.max(np.linalg.norm(others[:, None, :] - others[None, :, :], axis=2)))
+        if near > _STRAY_RATIO * max(span, 1.0):
+            raise AnchorFileError(f"anchors: anchor {a} is {near:.0f} m from the nearest other anchor, while the "
+                                  f"others lie within {span:.1f} m of each other: a typo in its position?")
+
+
 def check_geometry(anchors: AnchorSet, solve_z: bool) -> None:
     """Raise AnchorFileError if the anchors cannot fix a position.
 
@@ -178,6 +193,8 @@ def check_geometry(anchors: AnchorSet, solve_z: bool) -> None:
     pos = anchors.positions if solve_z else anchors.positions[:, :2]
     rank, normal = flat_dimension(pos if solve_z else np.c_[pos, np.zeros(len(pos))])
     ids = ", ".join(str(a) for a in anchors.ids)
+    if rank < (3 if solve_z else 2):
+        _check_no_stray(anchors)  # flat only next to one anchor far away: name that one
     if solve_z and rank < 3:
         shape = "coplanar" if rank == 2 else "collinear"
         n = ", ".join(f"{c:.2f}" for c in normal)

@@ -65,9 +65,9 @@ def open_binary(path: str | Path, what: str, max_bytes: int) -> IO[bytes]:
     return f
 
 
-def _decode_error(p: Path, data: bytes, e: UnicodeDecodeError, what: str) -> InputFileError:
+def _decode_error(p: Path, data: bytes, e: UnicodeDecodeError) -> InputFileError:
     line = data.count(b"\n", 0, e.start) + 1
-    return InputFileError(f"{p}: {what} is not UTF-8 text (byte 0x{data[e.start]:02x} at line {line})")
+    return InputFileError(f"{p}: not UTF-8 text (byte 0x{data[e.start]:02x} at line {line})")
 
 
 def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> str:
@@ -83,7 +83,20 @@ def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> s
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
-        raise _decode_error(p, data, e, what) from None
+        raise _decode_error(p, data, e) from None
+
+
+def ends_cut(path: str | Path) -> bool:
+    """The file's last line has no line end: a writer stopped in the middle of it (a crash)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            if f.tell() == 0:
+                return False
+            f.seek(-1, os.SEEK_END)
+            return f.read(1) not in (b"\n", b"\r")
+    except OSError:
+        return False
 
 
 def csv_rows(path: str | Path, what: str, max_bytes: int = MAX_CSV_BYTES) -> Iterator[tuple[int, list[str]]]:
@@ -99,7 +112,7 @@ def csv_rows(path: str | Path, what: str, max_bytes: int = MAX_CSV_BYTES) -> Ite
             except StopIteration:
                 return
             except UnicodeDecodeError:
-                raise InputFileError(f"{p}: {what} is not UTF-8 text (after line {reader.line_num})") from None
+                raise InputFileError(f"{p}: not UTF-8 text (near line {reader.line_num + 1})") from None
             except csv.Error as e:
                 raise InputFileError(f"{p}:{reader.line_num}: not a CSV row ({e})") from None
             except OSError as e:

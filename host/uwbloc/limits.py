@@ -15,8 +15,8 @@ MAX_BENCH_S = 3600.0
 #: Solver problems per benchmark (`bench --problems`).
 MAX_BENCH_PROBLEMS = 1_000_000
 #: The host's poll period and request timeout (`host: poll_period_ms, request_timeout_ms`).
-MAX_POLL_PERIOD_MS = 1000.0
-MAX_REQUEST_TIMEOUT_MS = 1000.0
+MIN_POLL_PERIOD_MS, MAX_POLL_PERIOD_MS = 1.0, 1000.0
+MIN_REQUEST_TIMEOUT_MS, MAX_REQUEST_TIMEOUT_MS = 0.1, 1000.0
 #: Time span of a recorded ranging log (`replay --ranges`), and its clock (t_ms >= 0).
 MAX_LOG_SPAN_S = 86_400.0
 MAX_LOG_T_MS = 1e12

@@ -148,6 +148,18 @@ def write_json_atomic(path: str | Path, data: Any) -> None:
     write_text_atomic(path, json.dumps(data, indent=2, default=float) + "\n")
 
 
+def make_folder(path: str | Path, label: str) -> Path:
+    """The folder `path`, created if missing; OutputError when it is a file or cannot be made."""
+    d = Path(path)
+    if d.exists() and not d.is_dir():
+        raise OutputError(f"{label} {path}: is a file, not a folder")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"{label} {path}: cannot create the folder ({_reason(e)})") from None
+    return d
+
+
 # --- recording folders ------------------------------------------------------------------------
 
 def prepare_recording_dir(folder: str | Path, force: bool, recording_files: Iterable[str],

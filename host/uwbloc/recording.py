@@ -28,6 +28,11 @@ COLUMNS: dict[str, tuple[str, ...]] = {
 }
 
 
+#: The files of a recording that replay, plot and tune read (inputs: never to be overwritten).
+RECORDING_READS = ("meta.json", "anchors.yaml", "ranges.csv", "truth.csv", "estimates.csv", "poses.csv",
+                   "attitude.csv", "distances.csv", "filtered.csv", "metrics.json")
+
+
 def is_recording(folder: str | Path) -> bool:
     """The folder holds a uwbloc recording: its meta.json says so."""
     from uwbloc.inputs import InputFileError, load_json

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
-from uwbloc.inputs import InputFileError, csv_rows
+from uwbloc.inputs import InputFileError, csv_rows, ends_cut
 from uwbloc.limits import MAX_LOG_SPAN_S, MAX_LOG_T_MS
 from uwbloc.outputs import replaced_when_done
 from uwbloc.link.transport import Clock, LinkError, Transport
@@ -46,7 +46,10 @@ def _rows(path: Path, header: tuple[str, ...]) -> tuple[list[str], list[tuple[in
         cols = [c.strip() for c in first[1]]
         if tuple(cols[:len(header)]) != header:
             raise InputError(f"{path}: header is {','.join(cols)!r}, expected {','.join(header)!r}")
-        return cols, [(line, row) for line, row in rows if row]
+        kept = [(line, row) for line, row in rows if row]
+        if kept and len(kept[-1][1]) < len(header) and ends_cut(path):
+            kept.pop()  # a crash mid-row: recordings are flushed as they go (docs/recording.md)
+        return cols, kept
     except InputFileError as e:
         raise InputError(str(e)) from None
 

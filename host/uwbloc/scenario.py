@@ -12,11 +12,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from uwbloc.anchors import AnchorFileError, AnchorSet, parse_anchors
+from uwbloc.anchors import MAX_COORDINATE_M, AnchorFileError, AnchorSet, parse_anchors
 from uwbloc.configfile import ConfigError, parse_dataclass
 from uwbloc.estimate.config import LocalizerConfig
 from uwbloc.inputs import InputFileError, load_yaml, load_yaml_file
-from uwbloc.limits import MAX_POLL_PERIOD_MS, MAX_REQUEST_TIMEOUT_MS, MAX_SIM_S
+from uwbloc.limits import (MAX_POLL_PERIOD_MS, MAX_REQUEST_TIMEOUT_MS, MAX_SIM_S, MIN_POLL_PERIOD_MS,
+                           MIN_REQUEST_TIMEOUT_MS)
 from uwbloc.pipeline.attitude import AttitudeSettings
 from uwbloc.pipeline.poller import PollSettings
 from uwbloc.pipeline.runner import HostSettings
@@ -102,8 +103,9 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
     _radio_checks(radio_model, f"{source}.radio")
 
     link = parse_dataclass(LinkModel, _section(data, "link", source), f"{source}.link")
-    if not 0 <= link.loss_prob < 1 or link.latency_ms < 0 or link.jitter_ms < 0:
-        raise ConfigError(f"{source}.link: latency_ms and jitter_ms must be >= 0, loss_prob in [0, 1)")
+    if not 0 <= link.loss_prob < 1:
+        raise ConfigError(f"{source}.link.loss_prob: must be in [0, 1)")
+    _within(f"{source}.link", link, {"latency_ms": (0, 1000), "jitter_ms": (0, 1000)})
 
     cf = _section(data, "crazyflie", source)
     for key in cf:
@@ -111,10 +113,11 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
             raise ConfigError(f"{source}.crazyflie.{key}: unknown key (known: attitude, firmware)")
     attitude = parse_dataclass(AttitudeModel, _section(cf, "attitude", f"{source}.crazyflie"), f"{source}.crazyflie.attitude")
     firmware = parse_dataclass(TagFirmware, _section(cf, "firmware", f"{source}.crazyflie"), f"{source}.crazyflie.firmware")
-    if firmware.reply_timeout_us <= 0 or firmware.ranging_gap_us < 0 or not 0 <= firmware.rho_permille <= 1000 \
-            or not 0 <= firmware.threshold_mm <= 65535:
-        raise ConfigError(f"{source}.crazyflie.firmware: reply_timeout_us > 0, ranging_gap_us >= 0, "
-                          "threshold_mm in 0-65535, rho_permille in 0-1000")
+    _within(f"{source}.crazyflie.attitude", attitude, {"noise_deg": (0, 90), "yaw_misalignment_deg": (-180, 180),
+                                                       "drift_threshold_dps": (0, 10_000), "drift_gain": (0, 10)})
+    _within(f"{source}.crazyflie.firmware", firmware, {"reply_timeout_us": (1, 100_000), "ranging_gap_us": (0, 1_000_000),
+                                                       "threshold_mm": (0, 65535), "rho_permille": (0, 1000),
+                                                       "stale_us": (1, 10_000_000)})
 
     host = parse_host(_section(data, "host", source), f"{source}.host", firmware)
     arena = ArenaConfig(anchors=anchors, trajectory=trajectory, radio=radio_model, attitude=attitude,
@@ -141,10 +144,11 @@ def parse_host(d: dict[str, Any], where: str = "host", firmware: TagFirmware | N
     """The `host:` section: polling and attitude keys here, everything else is the localizer's."""
     d = dict(d)
     link = parse_dataclass(_HostLink, {k: d.pop(k) for k in ("poll_period_ms", "request_timeout_ms") if k in d}, where)
-    if not 0 < link.poll_period_ms <= MAX_POLL_PERIOD_MS:
-        raise ConfigError(f"{where}.poll_period_ms: must be in (0, {MAX_POLL_PERIOD_MS:g}] ms")
-    if not 0 < link.request_timeout_ms <= MAX_REQUEST_TIMEOUT_MS:
-        raise ConfigError(f"{where}.request_timeout_ms: must be in (0, {MAX_REQUEST_TIMEOUT_MS:g}] ms")
+    if not MIN_POLL_PERIOD_MS <= link.poll_period_ms <= MAX_POLL_PERIOD_MS:
+        raise ConfigError(f"{where}.poll_period_ms: must be in [{MIN_POLL_PERIOD_MS:g}, {MAX_POLL_PERIOD_MS:g}] ms")
+    if not MIN_REQUEST_TIMEOUT_MS <= link.request_timeout_ms <= MAX_REQUEST_TIMEOUT_MS:
+        raise ConfigError(f"{where}.request_timeout_ms: must be in [{MIN_REQUEST_TIMEOUT_MS:g}, "
+                          f"{MAX_REQUEST_TIMEOUT_MS:g}] ms")
     attitude = parse_dataclass(AttitudeSettings, d.pop("attitude", None) or {}, f"{where}.attitude")
     localizer = LocalizerConfig.from_mapping(d, where)
     return HostSettings(poll=PollSettings(link.poll_period_ms * 1e-3, link.request_timeout_ms * 1e-3),
@@ -158,8 +162,12 @@ def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> Trajecto
         raise ConfigError(f"{where}.yaw: {t.yaw!r} is not one of {', '.join(YAW_MODES)}")
     if t.kind != "hover" and not 0.05 <= t.speed_mps <= 5.0:
         raise ConfigError(f"{where}.speed_mps: must be in [0.05, 5] m/s")
-    if t.kind in ("circle", "figure8") and t.radius_m <= 0:
-        raise ConfigError(f"{where}.radius_m: must be > 0")
+    if t.kind in ("circle", "figure8") and not 0.05 <= t.radius_m <= MAX_COORDINATE_M:
+        raise ConfigError(f"{where}.radius_m: must be in [0.05, {MAX_COORDINATE_M:g}] m")
+    if any(abs(c) > MAX_COORDINATE_M for c in t.center):
+        raise ConfigError(f"{where}.center: {list(t.center)} is beyond +-{MAX_COORDINATE_M:g} m (a room, in metres)")
+    if not -360 <= t.yaw_deg <= 360:
+        raise ConfigError(f"{where}.yaw_deg: must be in [-360, 360] degrees")
     if not isinstance(points, list):
         raise ConfigError(f"{where}.points: expected a list of [x, y, z]")
     pts = []
@@ -170,6 +178,8 @@ def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> Trajecto
             pts.append(parse_dataclass(_Point, {"xyz": list(p)}, f"{where}.points[{i}]").xyz)
         except ConfigError:
             raise ConfigError(f"{where}.points[{i}]: {p!r} is not three finite numbers") from None
+        if any(abs(c) > MAX_COORDINATE_M for c in pts[-1]):
+            raise ConfigError(f"{where}.points[{i}]: {p!r} is beyond +-{MAX_COORDINATE_M:g} m (a room, in metres)")
     if t.kind == "waypoints" and len(pts) < 2:
         raise ConfigError(f"{where}.points: waypoints need at least 2 points")
     for i in range(1, len(pts)):
@@ -209,14 +219,22 @@ def _failures(items: Any, anchors: AnchorSet, where: str) -> tuple[AnchorFailure
     return tuple(out)
 
 
+def _within(where: str, obj: Any, ranges: dict[str, tuple[float, float]]) -> None:
+    """Each named field of obj inside its plausible [lo, hi]: far beyond any real room or radio,
+    close enough that the simulation's arithmetic (C integers, times in µs) holds."""
+    for key, (lo, hi) in ranges.items():
+        v = getattr(obj, key)
+        if not lo <= v <= hi:
+            raise ConfigError(f"{where}.{key}: {v!r} is outside [{lo:g}, {hi:g}]")
+
+
 def _radio_checks(m: RadioModel, where: str) -> None:
     probs = {"outlier_prob": m.outlier_prob, "loss_prob": m.loss_prob, "corrupt_prob": m.corrupt_prob}
     for k, v in probs.items():
         if not 0 <= v < 1:
             raise ConfigError(f"{where}.{k}: must be in [0, 1)")
-    for k in ("range_noise_m", "outlier_bias_m", "clock_drift_ppm", "antenna_delay_spread_ticks",
-              "mcu_latency_us", "mcu_jitter_us"):
-        if getattr(m, k) < 0:
-            raise ConfigError(f"{where}.{k}: must be >= 0")
+    _within(where, m, {"range_noise_m": (0, 10), "outlier_bias_m": (0, 100), "clock_drift_ppm": (0, 1e6),
+                       "antenna_delay_ticks": (0, 65535), "antenna_delay_spread_ticks": (0, 1000),
+                       "mcu_latency_us": (0, 10_000), "mcu_jitter_us": (0, 10_000), "coherence_s": (1e-6, 60)})
     if m.clock_drift_ppm > 100:
         raise ConfigError(f"{where}.clock_drift_ppm: must be <= 100 (a DW1000 crystal is within +-20)")

@@ -79,11 +79,19 @@ static uwbloc_time_us localize_keep_listening(struct localize_engine *le)
 	return le->deadline;
 }
 
-/* The previous holder repeats the token until it hears our ACK; the turn starts once it has
- * been quiet for two of its retry intervals, so a lost ACK cannot leave two holders. */
+/* The previous holder repeats the token until it hears our ACK, token_tries times at most, one
+ * repeat per interval of its ACK timeout, the token's air time (at most twice our ACK's) and its
+ * MCU's latency. The turn starts once every repeat it can still send would have been heard, so a
+ * lost ACK cannot leave two holders on the air: with a shorter wait (two ACK timeouts), a lost ACK
+ * and a lost first repeat let the turn start while the sender still repeats; its repeats and our
+ * PINGs then come at nearly the same period, collide until it skips us, and the sequence ends with
+ * nobody answering. Every repeat heard is acknowledged and starts the wait again. */
 static uwbloc_time_us localize_settle(struct localize_engine *le, uwbloc_time_us now)
 {
-	return localize_wait(le, LOCALIZE_SETTLE, now + 2u * (uwbloc_time_us)le->cfg.ack_timeout_us);
+	uwbloc_time_us interval = (uwbloc_time_us)le->cfg.ack_timeout_us + 2u * (uwbloc_time_us)le->ack_air_us +
+				  LOCALIZE_MCU_MARGIN_US;
+	uwbloc_time_us repeats = le->cfg.token_tries > 1u ? (uwbloc_time_us)(le->cfg.token_tries - 1u) : 1u;
+	return localize_wait(le, LOCALIZE_SETTLE, now + repeats * interval + le->cfg.ack_timeout_us);
 }
 
 static uwbloc_time_us localize_after_ack(struct localize_engine *le, uwbloc_time_us now)
@@ -101,6 +109,8 @@ static uwbloc_time_us localize_send_ack(struct localize_engine *le, uint16_t to,
 	uint8_t frame[PROTO_UWB_LOCALIZE_ACK_SIZE];
 	struct proto_uwb_localize_ack ack = {.hdr = localize_header(le, to), .session = session};
 	int len = proto_uwb_localize_ack_encode(&ack, frame, sizeof frame);
+	le->ack_started = now;
+	le->ack_air_us = LOCALIZE_TX_TIMEOUT_US; /* until PACKET_SENT tells */
 	if (!localize_send(le, frame, len, RADIO_TX_RX_AFTER))
 		return localize_after_ack(le, now); /* unacknowledged: the sender will repeat */
 	return localize_wait(le, LOCALIZE_ACK_SENDING, now + LOCALIZE_TX_TIMEOUT_US);
@@ -357,6 +367,8 @@ static uwbloc_time_us localize_on_sent(struct localize_engine *le, uwbloc_time_u
 {
 	switch (le->state) {
 	case LOCALIZE_ACK_SENDING:
+		if (now - le->ack_started < LOCALIZE_TX_TIMEOUT_US)
+			le->ack_air_us = (uint32_t)(now - le->ack_started);
 		return localize_after_ack(le, now);
 	case LOCALIZE_REPORT_SENDING:
 		le->count.reports++;

@@ -41,6 +41,7 @@ class LocalizeRequest:
     rangings: int = 20
     pair_timeout_ms: int = 50
     idle_timeout: float | None = None  # None: idle_timeout_s below
+    timeout: float | None = None       # None: deadline_s below
 
     @property
     def idle_timeout_s(self) -> float:
@@ -50,6 +51,22 @@ class LocalizeRequest:
             return self.idle_timeout
         return 2 * len(self.anchor_ids) * (self.pair_timeout_ms * 1e-3 + 0.02) + 5.0
 
+
+    @property
+    def deadline_s(self) -> float:
+        """How long a whole sequence may take, however busy the base station is: twice the worst
+        case of the firmware's limits (a pair ends after 3 x rangings exchanges of at most
+        WORST_EXCHANGE_S each; every turn costs a token hand-over and a pair timeout), plus slack."""
+        if self.timeout is not None:
+            return self.timeout
+        n = len(self.anchor_ids)
+        worst = n * (n - 1) * 3 * self.rangings * WORST_EXCHANGE_S + n * (self.pair_timeout_ms * 1e-3 + 0.1)
+        return 2 * worst + 10.0
+
+
+#: One exchange of the localize engine at its slowest: PING, ANSWER, FINAL, REPORT each waiting
+#: out the 2 ms reply timeout, then the reading's report to the base station.
+WORST_EXCHANGE_S = 0.01
 
 # After this much silence the host asks the base station how it is: a sequence whose final
 # report was lost on the line shows as IDLE, a start request that was lost too.
@@ -193,6 +210,11 @@ class BaseStationLink:
             if now - last > STATUS_AFTER_S and now - asked > STATUS_AFTER_S:
                 self.send(SerialStatusRequest())
                 asked = now
+            if now - t0 > req.deadline_s:
+                raise CalibrationError(
+                    f"{self.name}: the base station is still sending after {req.deadline_s:.0f} s, longer than "
+                    f"{len(req.anchor_ids)} anchors x {req.rangings} rangings can take ({len(run.readings)} readings, "
+                    f"{run.expected} expected); --timeout S to wait longer")
             if run.final is None and not run.final_lost and now - last > req.idle_timeout_s:
                 raise CalibrationError(f"{self.name}: the base station went silent for {now - last:.0f} s "
                                        f"after {len(run.readings)} of {run.expected} readings")

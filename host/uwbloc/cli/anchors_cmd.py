@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from uwbloc.anchors import AnchorFileError, AnchorSet, check_geometry, load_anchors, save_anchors
+from uwbloc.anchors import AnchorFileError, AnchorSet, check_geometry, load_anchors, parse_anchors, save_anchors
 
 from .errors import UserError
 
@@ -54,10 +54,8 @@ def describe(anchors: AnchorSet) -> str:
 
 def _write(anchors: AnchorSet, args: argparse.Namespace, what: str) -> int:
     target = args.out or args.file
-    try:
-        save_anchors(target, anchors)
-    except OSError as e:
-        raise UserError(f"cannot write {target}: {e.strerror or e}") from None
+    parse_anchors(anchors.to_mapping(), f"{target} (as changed)")  # the checks reading it back would make
+    save_anchors(target, anchors)
     print(f"{args.file}: {what}; written to {target}")
     print(describe(anchors))
     return 0

@@ -4,6 +4,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from uwbloc.limits import MAX_BENCH_PROBLEMS, MAX_BENCH_S, MAX_SIM_S
+
+from .bounds import count, seconds
 from .sim_cmd import write_json
 
 
@@ -13,17 +16,31 @@ def add_parser(sub: Any) -> None:
                                    "problems, the host pipeline's CPU per poll, and the simulation's speed; "
                                    "every figure is a ratio against a baseline measured in this run.")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-' for stdout)")
-    p.add_argument("--seconds", type=float, default=10.0, metavar="S", help="simulated seconds per benchmark (default 10)")
-    p.add_argument("--problems", type=int, default=1000, metavar="N", help="solver problems (default 1000)")
+    p.add_argument("--seconds", type=seconds(MAX_BENCH_S), default=10.0, metavar="S",
+                   help=f"simulated seconds per benchmark (default 10, at most {MAX_BENCH_S:g})")
+    p.add_argument("--problems", type=count(1, MAX_BENCH_PROBLEMS), default=1000, metavar="N",
+                   help="solver problems (default 1000)")
+    p.add_argument("--memory", type=seconds(MAX_SIM_S), nargs="?", const=3600.0, metavar="S",
+                   help="instead: the daemon's resident memory over S simulated seconds (default 3600) on "
+                        "sim://?fast, after 60 s against the end (target: within 10 %%)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from uwbloc.bench import solver_bench, system_bench
+    from uwbloc.bench import memory_bench, solver_bench, system_bench
+
+    if args.memory is not None:
+        if args.memory <= 60:
+            from .errors import UserError
+            raise UserError(f"--memory {args.memory:g}: the baseline is the memory after 60 s; run longer")
+        out = memory_bench.run(print, args.memory)
+        ok = out["memory"]["ratio"] <= memory_bench.TARGET_RATIO
+        print(f"  [{'met' if ok else 'MISSED'}] resident memory at the end within 10 % of the 60 s figure")
+        out["targets"] = {"memory within 10 %": ok}
+        write_json(out, args.json)
+        return 0
 
     from .errors import UserError
-    if args.seconds <= 0 or args.problems <= 0:
-        raise UserError("--seconds and --problems must be > 0")
     try:
         import scipy  # noqa: F401
     except ImportError:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from uwbloc.anchors import AnchorSet, save_anchors
+from uwbloc.calibrate import plausible
 from uwbloc.calibrate.delays import DELAY_MODES, write_host_config
 from uwbloc.calibrate.errors import CalibrationError
 from uwbloc.calibrate.frame import to_frame
@@ -18,6 +19,10 @@ from uwbloc.calibrate.pairs import PairFilter
 from uwbloc.calibrate.report import summary, to_json
 from uwbloc.calibrate.solve import Calibration, CalibrationOptions, calibrate
 
+from uwbloc.limits import MAX_BAUD, MAX_RUN_S, MIN_BAUD
+from uwbloc.outputs import check_paths
+
+from .bounds import count, seconds
 from .errors import UserError
 from .progress import Progress
 from .sim_cmd import write_json
@@ -48,7 +53,10 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--rangings", type=int, default=20, metavar="N", help="rangings per anchor and direction (1-255)")
     p.add_argument("--pair-timeout-ms", type=int, default=50, metavar="MS",
                    help="give up on a pair after this long without a good ranging (1-65535)")
-    p.add_argument("--baud", type=int, default=115200, help="serial baud rate")
+    p.add_argument("--baud", type=count(MIN_BAUD, MAX_BAUD), default=115200, help="serial baud rate")
+    p.add_argument("--timeout", type=seconds(MAX_RUN_S), metavar="S",
+                   help="give up when the sequence has not ended after S seconds (default: twice the longest "
+                        "the anchors and rangings asked for can take, plus 10 s)")
     p.add_argument("--reference", metavar="I,J,K", help="reference anchors (default: 1,2,3, or the first that answer)")
     p.add_argument("--reject", type=float, default=4.0, metavar="K",
                    help="drop readings more than K robust standard deviations from their pair's median")
@@ -115,8 +123,6 @@ def _check_args(args: argparse.Namespace) -> None:
         raise UserError("--scenario, --seed and --serial-faults go with --sim")
     if not 0 <= args.serial_faults < 1:
         raise UserError(f"--serial-faults must be in [0, 1), not {args.serial_faults}")
-    if args.baud <= 0:
-        raise UserError(f"--baud must be > 0, not {args.baud}")
 
 
 class _Progress:
@@ -145,13 +151,32 @@ class _Progress:
         self.bar.done()
 
 
+#: Sequences tried when one brings no reading at all (what a user would do: run it again).
+LOCALIZE_ATTEMPTS = 3
+
+
 def _localize(link: BaseStationLink, req: LocalizeRequest, quiet: bool) -> LocalizeRun:
-    link.check_ready()
-    progress = _Progress(req, not quiet)
-    try:
-        return link.localize(req, progress)
-    finally:
-        progress.close()
+    for attempt in range(1, LOCALIZE_ATTEMPTS + 1):
+        link.check_ready()
+        progress = _Progress(req, not quiet)
+        try:
+            run = link.localize(req, progress)
+        finally:
+            progress.close()
+        if run.readings or attempt == LOCALIZE_ATTEMPTS:
+            return run
+        if not quiet:
+            print(f"no anchor ranged any other (the base station: {_no_readings(run)}); starting again "
+                  f"({attempt + 1} of {LOCALIZE_ATTEMPTS})", file=sys.stderr)
+        req = dataclasses.replace(req, session=req.session % 255 + 1)  # late frames of this one are ignored
+    raise AssertionError("unreachable")
+
+
+def _no_readings(run: LocalizeRun) -> str:
+    if run.final is None:
+        return "no final report"
+    answered = [a for a in range(1, 17) if run.final.answered_mask >> (a - 1) & 1]
+    return f"{'anchors ' + ', '.join(map(str, answered)) if answered else 'nobody'} answered after {run.wall_s * 1e3:.0f} ms"
 
 
 def _truth(cal: Calibration, true: AnchorSet, true_offsets: dict[int, float]) -> dict[str, Any]:
@@ -189,6 +214,8 @@ def _truth_lines(t: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     _check_args(args)
+    check_paths({"--scenario": args.scenario, "--port": None},
+                {"--out": args.out, "--host-config": args.host_config, "--json": args.json})
     options = _options(args)
     if args.sim:
         from uwbloc.scenario import load_scenario
@@ -199,7 +226,8 @@ def run(args: argparse.Namespace) -> int:
         ids = parse_ids(args.ids, "--ids") if args.ids else sc.anchors.ids
         p = args.serial_faults
         faults = SerialFaults(p, p, p, seed=arena_cfg.seed)
-        req = LocalizeRequest(random.Random(arena_cfg.seed).randrange(1, 256), ids, args.rangings, args.pair_timeout_ms)
+        req = LocalizeRequest(random.Random(arena_cfg.seed).randrange(1, 256), ids, args.rangings, args.pair_timeout_ms,
+                              timeout=args.timeout)
         with SimSerialPort(arena_cfg, faults) as sim:
             with BaseStationLink.open(sim.path, args.baud) as link:
                 result = _localize(link, req, args.quiet)
@@ -210,13 +238,21 @@ def run(args: argparse.Namespace) -> int:
         true_anchors: AnchorSet | None = sc.anchors
     else:
         ids = parse_ids(args.ids, "--ids") if args.ids else DEFAULT_IDS
-        req = LocalizeRequest(random.SystemRandom().randrange(1, 256), ids, args.rangings, args.pair_timeout_ms)
+        req = LocalizeRequest(random.SystemRandom().randrange(1, 256), ids, args.rangings, args.pair_timeout_ms,
+                              timeout=args.timeout)
         with BaseStationLink.open(args.port, args.baud) as link:
             result = _localize(link, req, args.quiet)
         sim_time, true_anchors, true_offsets = None, None, {}
 
-    cal = calibrate(result.readings, ids, options)
+    readings, impossible = plausible.in_range(result.readings)
+    cal = calibrate(readings, ids, options)
     print(summary(cal, result, sim_time))
+    note = plausible.dropped_note(impossible)
+    if note:
+        print(f"warning: {note}")
+    problem = plausible.problem(cal)
+    if problem:  # no anchors file from distances no room can have
+        raise CalibrationError(problem)
     extra: dict[str, Any] = {}
     if sim_time is not None:
         extra["sim_time_s"] = round(sim_time, 4)
@@ -224,11 +260,8 @@ def run(args: argparse.Namespace) -> int:
         extra["truth"] = _truth(cal, true_anchors, true_offsets)
         print(_truth_lines(extra["truth"]))
     if args.out:
-        try:
-            # a tenth of a millimetre is far below what ranging resolves, and keeps the file readable
-            save_anchors(args.out, AnchorSet(cal.anchors.ids, np.round(cal.anchors.positions, 4)))
-        except OSError as e:
-            raise UserError(f"cannot write {args.out}: {e.strerror or e}") from None
+        # a tenth of a millimetre is far below what ranging resolves, and keeps the file readable
+        save_anchors(args.out, AnchorSet(cal.anchors.ids, np.round(cal.anchors.positions, 4)))
         print(f"anchors file written: {args.out}")
     if args.host_config:
         write_host_config(args.host_config, cal.offsets_applied, cal.delays.note)

@@ -39,14 +39,19 @@ class LinkLog(logging.Handler):
         self._counts: dict[str, int] = {}      # problem -> occurrences
         self._unsaid: dict[str, int] = {}      # problem -> occurrences since it was last printed
         self._said_at: dict[str, float] = {}
+        self._text: dict[str, str] = {}        # problem -> its words as first seen
         self._saved: list[tuple[logging.Logger, int, bool]] = []
 
     # --- wiring
-    def install(self, *logger_names: str) -> "LinkLog":
-        """Route these loggers here, exclusively (no tracebacks through logging's last resort)."""
-        for name in logger_names:
+    def install(self, *logger_names: str, silence: tuple[str, ...] = ()) -> "LinkLog":
+        """Route these loggers here, exclusively (no tracebacks through logging's last resort);
+        `silence` loggers lose their warnings (what the caller reports itself, as link events)."""
+        for name in logger_names + silence:
             lg = logging.getLogger(name)
             self._saved.append((lg, lg.level, lg.propagate))
+            if name in silence:
+                lg.setLevel(logging.ERROR)
+                continue
             lg.addHandler(self)
             lg.setLevel(logging.WARNING)
             lg.propagate = False
@@ -73,6 +78,7 @@ class LinkLog(logging.Handler):
             if key not in self._counts and len(self._counts) >= MAX_PROBLEMS:
                 key = line = "other link problems"
             self._counts[key] = self._counts.get(key, 0) + 1
+            self._text.setdefault(key, line)
             now = self._clock()
             first = self._counts[key] == 1
             due = not first and now - self._said_at.get(key, now) >= self.every_s
@@ -97,8 +103,9 @@ class LinkLog(logging.Handler):
 
     @property
     def counts(self) -> dict[str, int]:
+        """Occurrences by problem, in the words of its first occurrence."""
         with self._lock_counts:
-            return dict(self._counts)
+            return {self._text[k]: n for k, n in self._counts.items()}
 
     def repeats_line(self) -> str | None:
         """The problems that came more than once, for the end of a run."""

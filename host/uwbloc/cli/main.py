@@ -87,25 +87,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         _silence_stdout()
         return 141
     except OSError as e:  # the disk is full, a device vanished: the environment, not a bug
-        if e.filename is None and _is_stdout_error():
-            _silence_stdout()
-            print(f"uwbloc {args.command}: error: cannot write to standard output ({e.strerror or e})",
-                  file=sys.stderr)
+        if e.filename is None:  # an output without a name: standard output, or a file open for writing
+            _silence_stdout_if_broken()
+            print(f"uwbloc {args.command}: error: cannot write the output ({e.strerror or e})", file=sys.stderr)
         else:
-            where = f"{e.filename}: " if e.filename is not None else ""
-            print(f"uwbloc {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
+            print(f"uwbloc {args.command}: error: {e.filename}: {e.strerror or e}", file=sys.stderr)
         return 2
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
 
 
-def _is_stdout_error() -> bool:
+def _silence_stdout_if_broken() -> None:
     try:
+        os.write(sys.stdout.fileno(), b"")  # a full device refuses even an empty write
         sys.stdout.flush()
-    except OSError:
-        return True
-    return False
+    except (OSError, ValueError):
+        _silence_stdout()
 
 
 def _silence_stdout() -> None:

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from uwbloc.outputs import make_folder
 from uwbloc.plots import FORMATS, RunData, load_recording, plot_run
 
 
@@ -57,5 +58,6 @@ def replay_plots_dir(estimates: str | Path) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     data = load_recording(args.recording)
-    write_plots(data, args.out or args.recording, args.format, args.animate, quiet=args.quiet)
+    out = make_folder(args.out or args.recording, "--out")
+    write_plots(data, out, args.format, args.animate, quiet=args.quiet)
     return 0

@@ -81,7 +81,7 @@ def open_uri(args: argparse.Namespace, link_log: LinkLog) -> tuple[Transport, An
 
     anchors = load_anchors(args.anchors)
     # cflib logs every link error with a traceback, uwbloc.link each retry: one line per problem instead
-    link_log.install("cflib", "uwbloc.link")
+    link_log.install("cflib", silence=("uwbloc.link",))
     # A lost link (a Crazyflie reboot, a restarted simulator) is retried for 30 s, then fatal.
     transport = ReconnectingTransport(make_transport(uri), retry_for_s=30.0, retry_open=True,
                                       on_event=lambda ev: _link_event(ev, link_log))
@@ -89,8 +89,9 @@ def open_uri(args: argparse.Namespace, link_log: LinkLog) -> tuple[Transport, An
 
 
 def _link_event(ev: Any, link_log: LinkLog) -> None:
-    if ev.kind != "attempt_failed":  # retries every backoff step: the outcome is what matters
-        link_log.problem(f"link {ev.kind.replace('_', ' ')}: {ev.message}")
+    # Each retry is counted with the problem it met; giving up is the run's error line.
+    if ev.kind in ("lost", "restored"):
+        link_log.problem(f"link {ev.kind}: {ev.message}")
 
 
 def run(args: argparse.Namespace) -> int:

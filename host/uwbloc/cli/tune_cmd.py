@@ -9,6 +9,9 @@ from typing import Any
 from uwbloc.plots.data import recorded_host_mapping
 from uwbloc.tune import BY_METHOD, TuneResult, tune_recording, write_config
 
+from uwbloc.outputs import check_paths, make_folder
+from uwbloc.recording import RECORDING_READS
+
 from .config_file import load_host_config, read_host_section
 from .sim_cmd import write_json
 
@@ -66,6 +69,8 @@ def run(args: argparse.Namespace) -> int:
     if args.max_passes < 1:
         from .errors import UserError
         raise UserError(f"--max-passes must be >= 1, not {args.max_passes}")
+    recorded = {f"the recording's {name}": Path(args.recording) / name for name in RECORDING_READS}
+    check_paths({"--config": args.config, **recorded}, {"--write": args.write, "--json": args.json})
     report = None if args.quiet else (lambda line: print(f"tune: {line}", file=sys.stderr, flush=True))
     mapping, source = base_mapping(args.config, args.recording)
     result = tune_recording(args.recording, mapping, args.method, args.max_passes, report=report, base_source=source)
@@ -78,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         from uwbloc.plots.tuning import plot_tuning
 
         out = Path(args.out or args.recording)
-        out.mkdir(parents=True, exist_ok=True)
+        make_folder(out, "--out")
         path = style.save(plot_tuning(result, Path(args.recording).resolve().name), out / f"tune_{result.method}.png")
         print(f"  figure: {path}")
     write_json(result.to_dict(), args.json)

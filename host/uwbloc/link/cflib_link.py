@@ -572,7 +572,7 @@ class ReconnectingTransport(Transport):
                 self._emit("gave_up", attempt, t0, last)
                 why = "before the end of the run" if self.stop_at is not None and min(ends) == self.stop_at \
                     else f"after {attempt} attempt(s) in {now - t0:.1f} s"
-                raise LinkError(f"{self.uri}: link lost and not restored {why}: {last}")
+                raise LinkError(f"{self.uri}: link lost and not restored {why}: {last.removeprefix(self.uri + ': ')}")
             attempt += 1
             self.stats.attempts += 1
             try:

@@ -80,9 +80,7 @@ def read_table(path: Path, name: str) -> Table:
     """A recording CSV with the columns of COLUMNS[name]; empty cells are NaN."""
     header = COLUMNS[name]
     _, rows = _rows(path, header)
-    n = len(header)
-    if rows and len(rows[-1][1]) < n:
-        rows = rows[:-1]  # a crash mid-row: recordings are flushed as they go (docs/recording.md)
+    n = len(header)  # (a row cut by a crash is already dropped by _rows)
     data: dict[str, list[Any]] = {c: [] for c in header}
     for line, row in rows:
         if len(row) < n:

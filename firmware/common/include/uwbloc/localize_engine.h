@@ -27,6 +27,8 @@
 #define LOCALIZE_DEFAULT_ATTEMPTS_PER_RANGING 3u
 /* A transmission whose PACKET_SENT never comes is taken as sent after this long. */
 #define LOCALIZE_TX_TIMEOUT_US 5000u
+/* Slack for the sender's microcontroller between its ACK timeout and its next transmission. */
+#define LOCALIZE_MCU_MARGIN_US 500u
 
 enum localize_state {
 	LOCALIZE_IDLE = 0,
@@ -78,6 +80,8 @@ struct localize_engine {
 	bool have_session;               /* last_session is valid */
 	bool ack_only;                   /* the ACK in flight answers a repeat: back to the state before */
 	enum localize_state resume;      /* state to return to after a repeat's ACK */
+	uwbloc_time_us ack_started;      /* our latest ACK went to the radio then */
+	uint32_t ack_air_us;             /* ... and took this long to send (a token takes at most twice) */
 	uint8_t last_session;            /* the session whose token was taken last */
 	bool completed;                  /* our handling of last_session is over */
 	/* the turn */

@@ -1,0 +1,55 @@
+"""Shared inputs for the data-safety tests: an anchors file, the default scenario as a file, a
+short simulated recording, and a runner for the command line in-process and in a subprocess."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from uwbloc.anchors import save_anchors
+from uwbloc.cli.main import main
+from uwbloc.scenario import default_text, load_scenario
+
+
+def uwbloc(*args: str, timeout: float = 60, **kw: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "uwbloc", *args], capture_output=True, text=True,
+                          timeout=timeout, **kw)  # type: ignore[call-overload]
+
+
+def in_process(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def one_line_error(capsys: pytest.CaptureFixture[str], *argv: str, needles: tuple[str, ...] = ()) -> str:
+    code, _, err = in_process(capsys, *argv)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, (code, err)
+    for n in needles:
+        assert n in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.fixture()
+def anchors_file(tmp_path: Path) -> Path:
+    p = tmp_path / "anchors.yaml"
+    save_anchors(p, load_scenario(None).anchors)
+    return p
+
+
+@pytest.fixture()
+def scenario_file(tmp_path: Path) -> Path:
+    p = tmp_path / "scenario.yaml"
+    p.write_text(default_text())
+    return p
+
+
+@pytest.fixture(scope="session")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 2 s simulated recording, made once (treat it as read-only)."""
+    d = tmp_path_factory.mktemp("rec") / "rec"
+    assert main(["sim", "--duration", "2", "--out", str(d), "--quiet", "--no-plots"]) == 0
+    return d
