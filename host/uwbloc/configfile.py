@@ -87,6 +87,10 @@ def parse_dataclass(cls: type, d: Any, where: str) -> Any:
     return cls(**values)
 
 
+#: Every float setting lies within these magnitudes (or is 0); each key may narrow its own range.
+MAX_MAGNITUDE = 1e12
+MIN_MAGNITUDE = 1e-12
+
 _NUMERIC = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
@@ -98,6 +102,10 @@ def _number(v: Any, path: str) -> float:
         raise ConfigError(f"{path}: {v!r} is not a number")
     if not math.isfinite(v):
         raise ConfigError(f"{path}: {v!r} is not finite")
+    if abs(v) > MAX_MAGNITUDE or 0 < abs(v) < MIN_MAGNITUDE:
+        # No setting of a room, a radio or a filter lives out there; the arithmetic would overflow.
+        raise ConfigError(f"{path}: {v!r} is beyond any plausible value (|x| in [{MIN_MAGNITUDE:g}, "
+                          f"{MAX_MAGNITUDE:g}] or 0)")
     return float(v)
 
 

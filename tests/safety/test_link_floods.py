@@ -63,3 +63,22 @@ def test_spoofed_datagrams_at_the_client_are_counted_not_printed(capfd, tmp_path
     assert 1 <= len(problem_lines) <= 5, err
     m = json.loads((tmp_path / "m.json").read_text())
     assert sum(m["link_problems"].values()) > 100 and m["poses"] > 100
+
+
+def test_a_link_still_down_when_the_run_ends_is_said_and_the_run_ends_on_time(capfd, tmp_path: Path,
+                                                                                anchors_file: Path) -> None:  # type: ignore[no-untyped-def]
+    server = serve_arena(Arena(load_scenario(None).arena), 0)
+    server.start()
+    stopper = threading.Timer(2.0, server.stop)  # the simulator goes away for good, mid-run
+    stopper.start()
+    t0 = time.monotonic()
+    try:
+        code = main(["run", "--uri", server.uri, "--anchors", str(anchors_file), "--duration", "5", "--quiet",
+                     "--json", str(tmp_path / "m.json")])
+    finally:
+        stopper.cancel()
+        server.stop()
+    err = capfd.readouterr().err
+    assert code == 0 and time.monotonic() - t0 < 12, err      # ended as asked, not 30 s of retries later
+    assert "before the end of the run and not restored" in err and "Traceback" not in err
+    assert json.loads((tmp_path / "m.json").read_text())["poses"] > 30

@@ -23,6 +23,15 @@ def test_a_row_reaches_the_disk_within_a_second_without_further_rows(tmp_path: P
     sink.close()
 
 
+def _wait_for(path: Path, rows: int, within_s: float = 60.0) -> None:
+    deadline = time.monotonic() + within_s
+    while time.monotonic() < deadline:
+        if path.exists() and path.read_text().count("\n") > rows:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"{path}: fewer than {rows} rows after {within_s} s")
+
+
 def _daemon(tmp_path: Path, *extra: str) -> subprocess.Popen[str]:
     return subprocess.Popen([sys.executable, "-m", "uwbloc", "run", *extra], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=tmp_path)
@@ -30,7 +39,7 @@ def _daemon(tmp_path: Path, *extra: str) -> subprocess.Popen[str]:
 
 def test_sigterm_ends_a_run_like_ctrl_c_with_summary_json_and_metrics(tmp_path: Path) -> None:
     p = _daemon(tmp_path, "--uri", "sim://", "--duration", "60", "--quiet", "--out", "rec", "--json", "m.json")
-    time.sleep(4.0)
+    _wait_for(tmp_path / "rec" / "poses.csv", rows=100)  # running (a loaded machine starts slowly)
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=30)
     assert p.returncode == 143 and "Traceback" not in err, err
@@ -49,13 +58,8 @@ def test_events_before_a_kill_9_are_on_disk(tmp_path: Path) -> None:
     p = _daemon(tmp_path, "--uri", "sim://", "--scenario", "room.yaml", "--duration", "60", "--quiet", "--out", "rec")
     events = tmp_path / "rec" / "events.csv"
     try:
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:  # until the monitor has judged both (the rows may still be buffered)
-            time.sleep(0.5)
-            text = events.read_text() if events.exists() else ""
-            if text.count("dead") >= 2 or time.monotonic() > deadline - 20:
-                break
-        time.sleep(2.5)
+        _wait_for(tmp_path / "rec" / "poses.csv", rows=250)  # about 4 s of flight: both judged dead by 2 s
+        time.sleep(2.5)                                      # then silence: no further event comes
     finally:
         p.kill()
         p.communicate(timeout=30)

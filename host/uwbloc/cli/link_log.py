@@ -30,7 +30,7 @@ def first_line(text: str) -> str:
 
 class LinkLog(logging.Handler):
     def __init__(self, stream: TextIO | None = None, quiet: bool = False, every_s: float = 10.0) -> None:
-        super().__init__(level=logging.WARNING)
+        super().__init__(level=logging.ERROR)
         self.stream = stream
         self.quiet = quiet
         self.every_s = every_s
@@ -53,7 +53,7 @@ class LinkLog(logging.Handler):
                 lg.setLevel(logging.ERROR)
                 continue
             lg.addHandler(self)
-            lg.setLevel(logging.WARNING)
+            lg.setLevel(logging.ERROR)  # cflib's warnings repeat what the link events say
             lg.propagate = False
         return self
 

@@ -10,6 +10,7 @@ from typing import Any
 from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
 from uwbloc.bounded import DEFAULT_CAPACITY, resident_mb
 from uwbloc.limits import MAX_RUN_S
+from uwbloc.link.cflib_link import ReconnectStopped
 from uwbloc.link.transport import LinkError, Transport
 from uwbloc.outputs import check_paths
 from uwbloc.pipeline.pose import Pose
@@ -76,7 +77,7 @@ def open_uri(args: argparse.Namespace, link_log: LinkLog) -> tuple[Transport, An
         raise UserError("--scenario is for --uri sim:// only")
     if not args.anchors:
         raise UserError(f"--anchors FILE is needed with --uri {uri}")
-    from uwbloc.link.cflib_link import ReconnectingTransport
+    from uwbloc.link.cflib_link import ReconnectingTransport  # cflib only for cflib links
     from uwbloc.link.uri import make_transport
 
     anchors = load_anchors(args.anchors)
@@ -111,8 +112,9 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
     transport, anchors, arena = open_uri(args, link_log)
     if args.out:  # every input read and checked: only now may an older recording go
         prepare_out(args.out, args.force)
-    if args.duration is not None and hasattr(transport, "stop_at"):
-        transport.stop_at = time.monotonic() + args.duration  # reconnecting ends with the run
+    bounded = args.duration is not None and hasattr(transport, "stop_at")
+    if bounded:  # a link that does not come up is retried until --duration, no longer
+        transport.stop_at = time.monotonic() + args.duration  # type: ignore[attr-defined]
     recorder = None
     if args.out:
         recorder = Recorder(args.out, {"source": f"run {args.uri}", "proto_version": PROTO_VERSION})
@@ -135,6 +137,9 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
     link_error: LinkError | None = None
     t_last = t0
     try:
+        pipeline.start()
+        if bounded:  # connected: the run lasts --duration from here, and reconnecting ends with it
+            transport.stop_at = time.monotonic() + args.duration  # type: ignore[attr-defined]
         for pose in pipeline.run(args.duration):
             if poses is not None:
                 poses.row(_pose_row(pose))
@@ -149,6 +154,11 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
                       f"{pipeline.stats.update_rate_hz:5.1f} poses/s  {pose.status}", file=sys.stderr)
     except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM (main.Terminated)
         stopped = e
+    except ReconnectStopped as e:  # --duration ended while reconnecting: the run ends as asked
+        if pipeline.started:
+            print(f"uwbloc run: {e}", file=sys.stderr)
+        else:  # it never connected: nothing worked
+            link_error = LinkError(f"{args.uri}: no connection in {args.duration:g} s: {e.reason}")
     except LinkError as e:  # the link gave up: what was measured until then still counts
         link_error = e
     finally:

@@ -33,6 +33,14 @@ log = logging.getLogger("uwbloc.link")
 DEFAULT_CACHE_DIR = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "uwbloc" / "cflib-toc"
 
 
+class ReconnectStopped(LinkError):
+    """ReconnectingTransport.stop_at came while the link was still being restored (the run's end)."""
+
+    def __init__(self, message: str, reason: str) -> None:
+        super().__init__(message)
+        self.reason = reason  # the last attempt's error
+
+
 class NoDongleError(LinkError):
     """No (usable) Crazyradio dongle: nothing to retry until one is plugged in or permitted."""
 
@@ -570,9 +578,12 @@ class ReconnectingTransport(Transport):
             if remaining is not None and remaining <= 0:
                 self.stats.last_outage_s = now - t0
                 self._emit("gave_up", attempt, t0, last)
-                why = "before the end of the run" if self.stop_at is not None and min(ends) == self.stop_at \
-                    else f"after {attempt} attempt(s) in {now - t0:.1f} s"
-                raise LinkError(f"{self.uri}: link lost and not restored {why}: {last.removeprefix(self.uri + ': ')}")
+                last = last.removeprefix(self.uri + ": ")
+                if self.stop_at is not None and min(ends) == self.stop_at:
+                    raise ReconnectStopped(f"{self.uri}: link lost {now - t0:.1f} s before the end of the run and "
+                                           f"not restored ({attempt} attempt(s)): {last}", last)
+                raise LinkError(f"{self.uri}: link lost and not restored after {attempt} attempt(s) in "
+                                f"{now - t0:.1f} s: {last}")
             attempt += 1
             self.stats.attempts += 1
             try:

@@ -77,6 +77,11 @@ class HostPipeline:
         self._started = False
         self._restored = 0
 
+    @property
+    def started(self) -> bool:
+        """The transport opened and the Crazyflie configured."""
+        return self._started
+
     def on_pose(self, callback: Callable[[Pose], None]) -> None:
         self._callbacks.append(callback)
 
