@@ -54,7 +54,9 @@ def check_paths(inputs: Mapping[str, str | Path | None], outputs: Mapping[str, s
     another output lies inside an output folder. Keys are what the user typed (e.g. "--out");
     None and "-" (stdout) are skipped."""
     def named(m: Mapping[str, str | Path | None]) -> list[tuple[str, str, Path]]:
-        return [(k, str(v), _real(v)) for k, v in m.items() if v is not None and str(v) != STDOUT]
+        # devices and pipes (/dev/null, /dev/stdout) hold nothing to overwrite
+        return [(k, str(v), _real(v)) for k, v in m.items()
+                if v is not None and str(v) != STDOUT and not _is_special(Path(v))]
 
     ins, outs, dirs = named(inputs), named(outputs), named(output_dirs)
     for label, text, real in outs + dirs:
@@ -80,6 +82,12 @@ def _reason(e: OSError) -> str:
     return e.strerror or type(e).__name__
 
 
+def _is_special(target: Path) -> bool:
+    """A device, a pipe or a socket (/dev/null, /dev/stdout, a FIFO): written in place, never
+    replaced by a renamed file."""
+    return target.exists() and not target.is_file() and not target.is_dir()
+
+
 def _mode_for(target: Path) -> int:
     """The permissions the new file gets: the old file's, else what open() would give."""
     try:
@@ -92,6 +100,13 @@ def _mode_for(target: Path) -> int:
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     """Write `data` to `path` through a temporary file and a rename (see the module doc)."""
+    if _is_special(Path(path)):
+        try:
+            with open(path, "wb") as f:
+                f.write(data)
+        except OSError as e:
+            raise OutputError(f"cannot write {path}: {_reason(e)}") from None
+        return
     target = _real(path)
     if target.is_dir():
         raise OutputError(f"cannot write {path}: it is a folder")
@@ -120,6 +135,9 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
 def replaced_when_done(path: str | Path) -> Iterator[Path]:
     """A temporary path beside `path` to write to; renamed onto `path` when the block ends without
     an error, removed when it raises: a failed run leaves the old file as it was."""
+    if _is_special(Path(path)):
+        yield Path(path)
+        return
     target = _real(path)
     if target.is_dir():
         raise OutputError(f"cannot write {path}: it is a folder")

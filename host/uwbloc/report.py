@@ -108,7 +108,8 @@ def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float =
         axis = np.sqrt(sums.ss / n)
         stats = dataclasses.replace(stats, count=n, rmse_x=float(axis[0]), rmse_y=float(axis[1]),
                                     rmse_z=float(axis[2]), rmse_3d=float(np.sqrt(sums.ss.sum() / n)),
-                                    max_3d=sums.max3, mean_error=tuple(float(x) for x in sums.s / n))
+                                    max_3d=sums.max3,
+                                    mean_error=(float(sums.s[0] / n), float(sums.s[1] / n), float(sums.s[2] / n)))
     out: dict[str, Any] = stats.to_dict()
     out["rmse_xy_per_axis_m"] = stats.rmse_xy_per_axis
     bound = crlb_rmse(anchors, tru[:: max(1, len(tru) // 2000)], sigma)

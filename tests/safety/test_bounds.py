@@ -3,7 +3,6 @@ inputs are refused at once, in one line, instead of running for ever or filling 
 from __future__ import annotations
 
 import subprocess
-import sys
 import time
 from pathlib import Path
 

@@ -2,6 +2,7 @@
 for the user appears whole or not at all."""
 from __future__ import annotations
 
+import os
 import resource
 import signal
 import subprocess
@@ -118,3 +119,12 @@ def test_a_full_disk_is_one_line_and_keeps_the_old_output(tmp_path: Path, anchor
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert out.read_text() == "the previous result\n"
+
+
+def test_devices_are_written_in_place_never_replaced(capsys, anchors_file: Path, recording: Path) -> None:  # type: ignore[no-untyped-def]
+    import stat
+    code, _, err = in_process(capsys, "replay", "--anchors", str(anchors_file), "--ranges", str(recording / "ranges.csv"),
+                              "--out", "/dev/null", "--json", "/dev/null", "--quiet", "--no-plots")
+    assert code == 0, err
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    assert not [p for p in os.listdir("/dev") if p.startswith(".null.")]

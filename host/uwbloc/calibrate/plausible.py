@@ -58,7 +58,7 @@ def problem(cal: Calibration) -> str | None:
                     "separate anchors; check the pairs above")
     worst = max(cal.residuals_m.items(), key=lambda kv: abs(kv[1]), default=None)
     if worst is not None and abs(worst[1]) > MAX_RESIDUAL_M:
-        (a, b), res = worst
-        return (f"no placement of the anchors fits the distances: pair {a}-{b} is off by {res:+.2f} m "
+        (a, b), off = worst
+        return (f"no placement of the anchors fits the distances: pair {a}-{b} is off by {off:+.2f} m "
                 f"(more than {MAX_RESIDUAL_M:g} m); check the pairs above")
     return None

@@ -33,11 +33,11 @@ def run(args: argparse.Namespace) -> int:
         if args.memory <= 60:
             from .errors import UserError
             raise UserError(f"--memory {args.memory:g}: the baseline is the memory after 60 s; run longer")
-        out = memory_bench.run(print, args.memory)
-        ok = out["memory"]["ratio"] <= memory_bench.TARGET_RATIO
+        figures = memory_bench.run(print, args.memory)
+        ok = figures["memory"]["ratio"] <= memory_bench.TARGET_RATIO
         print(f"  [{'met' if ok else 'MISSED'}] resident memory at the end within 10 % of the 60 s figure")
-        out["targets"] = {"memory within 10 %": ok}
-        write_json(out, args.json)
+        figures["targets"] = {"memory within 10 %": ok}
+        write_json(figures, args.json)
         return 0
 
     from .errors import UserError

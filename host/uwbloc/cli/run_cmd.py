@@ -121,7 +121,7 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
         save_anchors(Path(args.out) / "anchors.yaml", anchors)
     poses = _pose_sink(args.poses)
     quiet = args.quiet
-    t0 = transport.clock.now()  # status and event lines count from here, as the recording does not
+    t0 = transport.clock.now()  # status and event lines count from here (the recording keeps the link clock)
     pipeline = HostPipeline(transport, anchors, settings, recorder,
                             on_event=None if quiet else lambda e: print(f"t={e.t - t0:7.2f} s  {e.message}",
                                                                         file=sys.stderr))
