@@ -1,5 +1,5 @@
 """Recordings of a run: plain CSV files in one folder, written as the run goes, so a crash
-loses at most the last second (files are flushed at least once a second). docs/recording.md
+loses at most the last second (a timer flushes every file within a second of its last row). docs/recording.md
 documents every file and column; `uwbloc replay` and `uwbloc plot` read them back."""
 from __future__ import annotations
 
