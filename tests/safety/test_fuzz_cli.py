@@ -11,7 +11,8 @@ still running after its deadline (SIGALRM), and any input file changed. Two sour
 - hypothesis (derandomized, so CI is reproducible) replacing numbers in valid files with
   extreme values: nan, inf, 1e308, huge integers, negative, empty, words.
 
-Simulated runs are kept short (--duration 0.3) so the whole fuzz stays within a few minutes.
+Simulated runs are kept short (--duration 0.3) so the whole fuzz stays within a minute or two.
+UWBLOC_FUZZ_LOG=FILE appends each case's exit code, command and last stderr line to FILE.
 """
 from __future__ import annotations
 
