@@ -1,9 +1,10 @@
 """Reading the files users give: capped in size, decoded as UTF-8, one-line errors.
 
-Every file a user hands to uwbloc (anchors files, scenarios, host settings, recordings, ranges
-and truth logs) goes through here, so each kind of bad file fails the same way before any parsing
-starts: too large for its kind (`MAX_YAML_BYTES`, `MAX_JSON_BYTES`, `MAX_CSV_BYTES`), not UTF-8
-(the byte and line named), unreadable. A UTF-8 byte-order mark is accepted and dropped.
+Every file a user hands to uwbloc (anchors files, scenarios, host settings, recordings, ranges,
+TDoA and truth logs, uSD-card logs) goes through here, so each kind of bad file fails the same way
+before any parsing starts: too large for its kind (`MAX_YAML_BYTES`, `MAX_JSON_BYTES`,
+`MAX_CSV_BYTES`, `MAX_USD_LOG_BYTES`), not UTF-8 (the byte and line named), unreadable. A UTF-8
+byte-order mark is accepted and dropped.
 
 YAML is read in one dialect everywhere (`load_yaml`): duplicate keys are refused (PyYAML keeps
 the last one silently), aliases are refused (a few lines of them expand to gigabytes), and
@@ -32,6 +33,10 @@ MAX_YAML_BYTES = 1 << 20
 MAX_JSON_BYTES = 16 << 20
 #: A recording's CSV files grow by about 12 kB per second of flight per file: 256 MiB is hours.
 MAX_CSV_BYTES = 256 << 20
+#: A Crazyflie uSD-card event log: 16 MB hold 5 minutes with the IMU logged at 1 kHz, so 64 MiB
+#: are 20 minutes, three batteries' worth (the card starts a new file at every power-up). The
+#: decoder holds the whole file and its events in memory.
+MAX_USD_LOG_BYTES = 64 << 20
 
 
 class InputFileError(ValueError):
@@ -70,8 +75,8 @@ def _decode_error(p: Path, data: bytes, e: UnicodeDecodeError) -> InputFileError
     return InputFileError(f"{p}: not UTF-8 text (byte 0x{data[e.start]:02x} at line {line})")
 
 
-def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> str:
-    """The whole file as text (UTF-8, a byte-order mark dropped), at most max_bytes."""
+def read_bytes(path: str | Path, what: str, max_bytes: int) -> bytes:
+    """The whole file, at most max_bytes."""
     p = Path(path)
     with open_binary(p, what, max_bytes) as f:
         try:
@@ -80,6 +85,13 @@ def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> s
             raise InputFileError(f"{p}: cannot read {what} ({_reason(e)})") from None
     if len(data) > max_bytes:
         raise InputFileError(f"{p}: more than {_size_mib(max_bytes)}, too large for {what}: is it the right file?")
+    return data
+
+
+def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> str:
+    """The whole file as text (UTF-8, a byte-order mark dropped), at most max_bytes."""
+    p = Path(path)
+    data = read_bytes(p, what, max_bytes)
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
@@ -175,7 +187,7 @@ class UserYamlLoader(yaml.SafeLoader):
             seen[key] = line
         return super().construct_mapping(node, deep=deep)
 
-    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:  # type: ignore[override]
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
         text = str(self.construct_scalar(node))
         if text.startswith("0o"):
             return int(text[2:], 8)
@@ -183,7 +195,7 @@ class UserYamlLoader(yaml.SafeLoader):
             return int(text[2:], 16)
         return int(text, 10)
 
-    def construct_yaml_float(self, node: yaml.ScalarNode) -> float:  # type: ignore[override]
+    def construct_yaml_float(self, node: yaml.ScalarNode) -> float:
         text = str(self.construct_scalar(node)).lower()
         if text.endswith(".inf"):
             return -math.inf if text.startswith("-") else math.inf

@@ -5,10 +5,12 @@ offset; this is the negative of the seed's eq. 5.1, r_vicon - r_uwb).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Iterable, Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
+
+from uwbloc.protocol import DistFlag
 
 
 @dataclass(frozen=True)
@@ -25,7 +27,7 @@ class ErrorStats:
     mean_error: tuple[float, float, float]  # estimate - truth, metres
 
     @classmethod
-    def from_arrays(cls, estimates: np.ndarray, truth: np.ndarray) -> "ErrorStats":
+    def from_arrays(cls, estimates: np.ndarray, truth: np.ndarray) -> ErrorStats:
         est = np.asarray(estimates, dtype=float).reshape(-1, 3)
         tru = np.asarray(truth, dtype=float).reshape(-1, 3)
         if est.shape != tru.shape:
@@ -63,6 +65,15 @@ class ErrorStats:
         }
 
 
+def robust_std(x: np.ndarray, floor: float = 0.0) -> float:
+    """1.4826 x the median absolute deviation from the median (the std of a Gaussian, unmoved by
+    a minority of outliers), at least `floor`."""
+    x = np.asarray(x, dtype=float)
+    if not x.size:
+        return floor
+    return max(1.4826 * float(np.median(np.abs(x - np.median(x)))), floor)
+
+
 @dataclass(frozen=True)
 class AnchorRangingStats:
     """One anchor's readings over a run: failure share and error against true distance."""
@@ -75,20 +86,10 @@ class AnchorRangingStats:
     std_m: float  # std of measured - true
     outlier_share: float  # share of |measured - true| > outlier_m
 
-    def to_dict(self) -> dict:
-        return {
-            "anchor": self.anchor_id,
-            "readings": self.readings,
-            "polls": self.polls,
-            "failure_share": self.failure_share,
-            "bias_m": self.bias_m,
-            "std_m": self.std_m,
-            "outlier_share": self.outlier_share,
-        }
 
-
-def ranging_stats(anchor_ids: Sequence[int], measured: np.ndarray, true: np.ndarray, flags: np.ndarray,
-                  *, fresh_bit: int = 0x02, replaced_bit: int = 0x04, outlier_m: float = 0.3) -> list[AnchorRangingStats]:
+def ranging_stats(anchor_ids: Sequence[int], measured: np.ndarray, true: np.ndarray, flags: np.ndarray, *,
+                  fresh_bit: int = int(DistFlag.FRESH), replaced_bit: int = int(DistFlag.REPLACED),
+                  outlier_m: float = 0.3) -> list[AnchorRangingStats]:
     """Per-anchor stats from (polls, anchors) arrays of measured and true ranges and flags."""
     measured = np.asarray(measured, dtype=float)
     true = np.asarray(true, dtype=float)
@@ -111,35 +112,3 @@ def ranging_stats(anchor_ids: Sequence[int], measured: np.ndarray, true: np.ndar
             outlier_share=float(np.mean(np.abs(err) > outlier_m)) if err.size else float("nan"),
         ))
     return out
-
-
-@dataclass
-class RunMetrics:
-    """Everything one run is scored by: position error, availability, per-anchor stats."""
-
-    position: ErrorStats
-    estimates: int
-    batches: int
-    status_counts: dict[str, int] = field(default_factory=dict)
-    anchors: list[AnchorRangingStats] = field(default_factory=list)
-    crlb_rmse_3d: float | None = None  # the single-fix bound on the same path, for reference
-
-    def to_dict(self) -> dict:
-        d = self.position.to_dict()
-        d.update({
-            "estimates": self.estimates,
-            "batches": self.batches,
-            "status": dict(self.status_counts),
-            "anchors": [a.to_dict() for a in self.anchors],
-        })
-        if self.crlb_rmse_3d is not None:
-            d["crlb_rmse_3d_m"] = self.crlb_rmse_3d
-            d["rmse_over_crlb"] = self.position.rmse_3d / self.crlb_rmse_3d if self.crlb_rmse_3d > 0 else None
-        return d
-
-
-def count_status(statuses: Iterable[str]) -> dict[str, int]:
-    counts: dict[str, int] = {}
-    for s in statuses:
-        counts[s] = counts.get(s, 0) + 1
-    return counts

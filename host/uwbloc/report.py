@@ -8,14 +8,17 @@ anchors {id: {success_rate, bad_readings, corrected, ...}}, and sim_speed_x for 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from uwbloc.anchors import AnchorSet
-from uwbloc.estimate.crlb import crlb_rmse
+from uwbloc.estimate.crlb import CrlbResult, crlb_rmse
+from uwbloc.estimate.status import StatusEvent
 from uwbloc.metrics import ErrorStats
+from uwbloc.pipeline.stats import PipelineStats
 
 
 class _ErrorSums:
@@ -33,7 +36,7 @@ class _ErrorSums:
         self.ss += err * err
         self.max3 = max(self.max3, float(np.sqrt(err @ err)))
 
-    def merged(self, other: "_ErrorSums") -> "_ErrorSums":
+    def merged(self, other: _ErrorSums) -> _ErrorSums:
         out = _ErrorSums()
         out.n, out.s, out.ss, out.max3 = self.n + other.n, self.s + other.s, self.ss + other.ss, \
             max(self.max3, other.max3)
@@ -89,12 +92,10 @@ class RunRecord:
 WARMUP_S = 1.0
 
 
-def _pct(values: list[float] | np.ndarray, q: float) -> float | None:
-    return float(np.percentile(values, q)) if len(values) else None
-
-
-def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float = WARMUP_S) -> dict[str, Any]:
-    """Error against truth and the bound, skipping the filter's first `warmup_s` (convergence)."""
+def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float = WARMUP_S,
+             bound_of: Callable[[np.ndarray], CrlbResult] | None = None) -> dict[str, Any]:
+    """Error against truth and the bound, skipping the filter's first `warmup_s` (convergence).
+    bound_of(path) gives the bound along the true path (default: the range bound for `sigma`)."""
     if not rec.truth:
         return {}
     t = np.asarray(rec.t)
@@ -112,31 +113,39 @@ def accuracy(rec: RunRecord, anchors: AnchorSet, sigma: float, warmup_s: float =
                                     mean_error=(float(sums.s[0] / n), float(sums.s[1] / n), float(sums.s[2] / n)))
     out: dict[str, Any] = stats.to_dict()
     out["rmse_xy_per_axis_m"] = stats.rmse_xy_per_axis
-    bound = crlb_rmse(anchors, tru[:: max(1, len(tru) // 2000)], sigma)
+    path = tru[:: max(1, len(tru) // 2000)]
+    bound = bound_of(path) if bound_of is not None else crlb_rmse(anchors, path, sigma)
     out["crlb_rmse_m"] = bound.to_dict()["rmse_m"]
     out["crlb"] = bound.to_dict()
     out["scored_from_s"] = float(t[keep][0] - t[0]) if keep.any() else 0.0
     return out
 
 
-def timing(latency_s: list[float], processing_s: list[float], update_rate_hz: float) -> dict[str, Any]:
-    return {
-        "update_rate_hz": update_rate_hz,
-        "latency_ms": {"p50": _ms(_pct(latency_s, 50)), "p99": _ms(_pct(latency_s, 99))},
-        "processing_ms": {"p50": _ms(_pct(processing_s, 50)), "p99": _ms(_pct(processing_s, 99))},
-    }
+class ScoredPipeline(Protocol):
+    """What a run is scored by: HostPipeline's (or TdoaPipeline's) stats and events."""
+
+    @property
+    def stats(self) -> PipelineStats: ...
+
+    @property
+    def events(self) -> tuple[StatusEvent, ...]: ...
 
 
-def pipeline_metrics(pipeline: Any, record: RunRecord, anchors: AnchorSet, sigma: float) -> dict[str, Any]:
+def pipeline_metrics(pipeline: ScoredPipeline, record: RunRecord, anchors: AnchorSet, sigma: float,
+                     bound_of: Callable[[np.ndarray], CrlbResult] | None = None) -> dict[str, Any]:
     """Everything a run of a HostPipeline is scored by; accuracy only where truth was paired.
     `anchors` are the true positions (for the bound), `sigma` the range noise."""
-    st, ps = pipeline.stats, pipeline.poller.stats
+    st = pipeline.stats
     m: dict[str, Any] = {"poses": st.poses, "ok_poses": st.ok_poses}
     if record.truth:
-        m.update(accuracy(record, anchors, sigma))
-    m.update(timing(st.latency_s, st.processing_s, st.update_rate_hz))
-    m["poll"] = {"rate_hz": ps.rate_hz, "jitter_ms": ps.jitter_ms, "skipped": ps.skipped,
-                 "timeouts": ps.timeouts, "bad_replies": ps.bad_replies}
+        m.update(accuracy(record, anchors, sigma, bound_of=bound_of))
+    m["update_rate_hz"] = st.update_rate_hz
+    m["latency_ms"] = {"p50": _ms(st.latency.p50_s), "p99": _ms(st.latency.p99_s)}
+    m["processing_ms"] = {"p50": _ms(st.processing.p50_s), "p99": _ms(st.processing.p99_s)}
+    p = st.polls
+    m["poll"] = {"rate_hz": p.rate_hz, "jitter_ms": p.jitter_ms, "skipped": p.skipped,
+                 "timeouts": p.timeouts, "bad_replies": p.bad_replies,
+                 "restored_connections": st.restored_connections}
     m["events"] = [{"t_s": e.t, "anchor": e.anchor_id, "kind": e.kind, "message": e.message}
                    for e in pipeline.events]
     m["status"] = {s: record.status_counts[s] for s in sorted(record.status_counts)}

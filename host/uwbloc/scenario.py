@@ -14,20 +14,16 @@ from typing import Any
 
 from uwbloc.anchors import MAX_COORDINATE_M, AnchorFileError, AnchorSet, parse_anchors
 from uwbloc.configfile import ConfigError, parse_dataclass
-from uwbloc.estimate.config import LocalizerConfig
+from uwbloc.host_settings import HostSettings, parse_host
 from uwbloc.inputs import InputFileError, load_yaml, load_yaml_file
-from uwbloc.limits import (MAX_POLL_PERIOD_MS, MAX_REQUEST_TIMEOUT_MS, MAX_SIM_S, MIN_POLL_PERIOD_MS,
-                           MIN_REQUEST_TIMEOUT_MS)
-from uwbloc.pipeline.attitude import AttitudeSettings
-from uwbloc.pipeline.poller import PollSettings
-from uwbloc.pipeline.runner import HostSettings
+from uwbloc.limits import MAX_SIM_S
 from uwbloc.sim.arena import AnchorFailure, ArenaConfig, TagFirmware
 from uwbloc.sim.attitude import AttitudeModel
 from uwbloc.sim.link import LinkModel
 from uwbloc.sim.medium import RadioModel
 from uwbloc.sim.trajectory import KINDS, YAW_MODES, TrajectoryConfig
 
-TOP_KEYS = ("duration_s", "seed", "anchors", "trajectory", "radio", "link", "crazyflie", "host")
+TOP_KEYS = ("duration_s", "seed", "hardware_seed", "anchors", "trajectory", "radio", "link", "crazyflie", "host")
 
 
 @dataclass(frozen=True)
@@ -49,7 +45,8 @@ def default_text() -> str:
 
 
 def default_mapping() -> dict[str, Any]:
-    return load_yaml(default_text(), "default scenario")  # type: ignore[no-any-return]
+    mapping: dict[str, Any] = load_yaml(default_text(), "default scenario")
+    return mapping
 
 
 def load_scenario(path: str | Path | None) -> Scenario:
@@ -83,7 +80,10 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
         anchors = parse_anchors(data["anchors"], f"{source}: anchors")
     except AnchorFileError as e:
         raise ConfigError(str(e)) from None
-    duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed") if k in data}, source)
+    if anchors.range_bias is not None:  # the room's true anchors have no calibration to apply
+        raise ConfigError(f"{source}: anchors: range_bias belongs in the host's anchors file (--anchors), "
+                          "not in the simulated room")
+    duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed", "hardware_seed") if k in data}, source)
     if not 0 < duration.duration_s <= MAX_SIM_S:
         raise ConfigError(f"{source}.duration_s: must be in (0, {MAX_SIM_S:g}] s")
 
@@ -111,17 +111,21 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
     for key in cf:
         if key not in ("attitude", "firmware"):
             raise ConfigError(f"{source}.crazyflie.{key}: unknown key (known: attitude, firmware)")
-    attitude = parse_dataclass(AttitudeModel, _section(cf, "attitude", f"{source}.crazyflie"), f"{source}.crazyflie.attitude")
-    firmware = parse_dataclass(TagFirmware, _section(cf, "firmware", f"{source}.crazyflie"), f"{source}.crazyflie.firmware")
+    attitude = parse_dataclass(AttitudeModel, _section(cf, "attitude", f"{source}.crazyflie"),
+                               f"{source}.crazyflie.attitude")
+    firmware = parse_dataclass(TagFirmware, _section(cf, "firmware", f"{source}.crazyflie"),
+                               f"{source}.crazyflie.firmware")
     _within(f"{source}.crazyflie.attitude", attitude, {"noise_deg": (0, 90), "yaw_misalignment_deg": (-180, 180),
                                                        "drift_threshold_dps": (0, 10_000), "drift_gain": (0, 10)})
-    _within(f"{source}.crazyflie.firmware", firmware, {"reply_timeout_us": (1, 100_000), "ranging_gap_us": (0, 1_000_000),
+    _within(f"{source}.crazyflie.firmware", firmware, {"reply_timeout_us": (1, 100_000),
+                                                       "ranging_gap_us": (0, 1_000_000),
                                                        "threshold_mm": (0, 65535), "rho_permille": (0, 1000),
                                                        "stale_us": (1, 10_000_000)})
 
-    host = parse_host(_section(data, "host", source), f"{source}.host", firmware)
+    host = parse_host(_section(data, "host", source), f"{source}.host")
     arena = ArenaConfig(anchors=anchors, trajectory=trajectory, radio=radio_model, attitude=attitude,
-                        firmware=firmware, anchor_failures=failures, seed=duration.seed)
+                        firmware=firmware, anchor_failures=failures, seed=duration.seed,
+                        hardware_seed=duration.hardware_seed)
     filled = copy.deepcopy(data)
     filled.setdefault("duration_s", duration.duration_s)
     filled.setdefault("seed", duration.seed)
@@ -132,27 +136,7 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
 class _Top:
     duration_s: float = 30.0
     seed: int = 1
-
-
-@dataclass(frozen=True)
-class _HostLink:
-    poll_period_ms: float = 15.0
-    request_timeout_ms: float = 5.0
-
-
-def parse_host(d: dict[str, Any], where: str = "host", firmware: TagFirmware | None = None) -> HostSettings:
-    """The `host:` section: polling and attitude keys here, everything else is the localizer's."""
-    d = dict(d)
-    link = parse_dataclass(_HostLink, {k: d.pop(k) for k in ("poll_period_ms", "request_timeout_ms") if k in d}, where)
-    if not MIN_POLL_PERIOD_MS <= link.poll_period_ms <= MAX_POLL_PERIOD_MS:
-        raise ConfigError(f"{where}.poll_period_ms: must be in [{MIN_POLL_PERIOD_MS:g}, {MAX_POLL_PERIOD_MS:g}] ms")
-    if not MIN_REQUEST_TIMEOUT_MS <= link.request_timeout_ms <= MAX_REQUEST_TIMEOUT_MS:
-        raise ConfigError(f"{where}.request_timeout_ms: must be in [{MIN_REQUEST_TIMEOUT_MS:g}, "
-                          f"{MAX_REQUEST_TIMEOUT_MS:g}] ms")
-    attitude = parse_dataclass(AttitudeSettings, d.pop("attitude", None) or {}, f"{where}.attitude")
-    localizer = LocalizerConfig.from_mapping(d, where)
-    return HostSettings(poll=PollSettings(link.poll_period_ms * 1e-3, link.request_timeout_ms * 1e-3),
-                        attitude=attitude, localizer=localizer)
+    hardware_seed: int | None = None
 
 
 def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> TrajectoryConfig:

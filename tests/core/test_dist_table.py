@@ -7,7 +7,8 @@ from uwbloc.protocol import DistFlag
 
 def table(ids: list[int], threshold_mm: int = 0, rho_permille: int = 1000, stale_us: int = 0):  # type: ignore[no-untyped-def]
     t = ffi.new("struct dist_table *")
-    cfg = ffi.new("struct dist_table_config *", {"threshold_mm": threshold_mm, "rho_permille": rho_permille, "stale_us": stale_us})
+    cfg = ffi.new("struct dist_table_config *", {"threshold_mm": threshold_mm, "rho_permille": rho_permille,
+                                                 "stale_us": stale_us})
     assert lib.dist_table_init(t, cfg, ids, len(ids)) == 0
     return t
 
@@ -55,7 +56,12 @@ def test_age_freshness_and_staleness() -> None:
     assert not lib.dist_table_flags(t, 1, 1_100_000) & DistFlag.STALE
     assert lib.dist_table_flags(t, 1, 1_300_001) & DistFlag.STALE
     assert lib.dist_table_flags(t, 0, 1_000_000) & DistFlag.STALE
-    lib.dist_table_clear_fresh(t, 0, 3)
+    lib.dist_table_seen(t, 0, 3, t.seq)  # no reply carried it yet: still FRESH
+    assert t.entry[1].flags & DistFlag.FRESH
+    lib.dist_table_reported(t, 0, 3, 77)
+    lib.dist_table_seen(t, 0, 3, 76)  # the host names another reply
+    assert t.entry[1].flags & DistFlag.FRESH
+    lib.dist_table_seen(t, 0, 3, 77)
     assert not t.entry[1].flags & DistFlag.FRESH and t.entry[1].flags & DistFlag.VALID
 
 

@@ -13,7 +13,7 @@ from uwbloc.estimate.localizer import Localizer
 from uwbloc.estimate.types import FRESH, VALID, BatchError, RangeBatch
 from uwbloc.metrics import ErrorStats
 
-from .estimate_synth import SimConfig, room_anchors, run, simulate
+from uwbloc.bench.synthetic import SimConfig, room_anchors, run, simulate
 
 
 def score(host: dict, sim: SimConfig | None = None, anchors: AnchorSet | None = None):  # noqa: ANN201
@@ -116,7 +116,8 @@ def test_latency_compensation_predicts_to_the_output_time() -> None:
 
 
 def test_coplanar_anchors() -> None:
-    flat = AnchorSet.from_mapping({1: (0, 0, 2.6), 2: (6, 0, 2.6), 3: (6, 6, 2.6), 4: (0, 6, 2.6), 5: (3, 0, 2.6), 6: (3, 6, 2.6)})
+    flat = AnchorSet.from_mapping({1: (0, 0, 2.6), 2: (6, 0, 2.6), 3: (6, 6, 2.6), 4: (0, 6, 2.6), 5: (3, 0, 2.6),
+                                   6: (3, 6, 2.6)})
     with pytest.raises(AnchorFileError, match="coplanar"):
         Localizer(LocalizerConfig(), flat)
     # seed 4.4: with z from one anchor, x, y are solved at the current z and z from anchor 5

@@ -11,35 +11,37 @@ import threading
 import tty
 from collections.abc import Callable, Iterable, Iterator
 
-from uwbloc.protocol import (PROTO_VERSION, SPEC_HASH, BaseState, FrameReader, SerialAnchorRange, SerialLocalizeDone,
-                             SerialStartLocalize, SerialStatus, SerialStatusRequest, encode_frame)
+from uwbloc.protocol import (PROTO_VERSION, SPEC_HASH, BaseState, FrameReader, LocalizeEnd, SerialAnchorRange,
+                             SerialLocalizeDone, SerialStartLocalize, SerialStatus, SerialStatusRequest, encode_frame)
 
 #: (initiator, responder, distance_mm) for a start request's session.
 Script = Callable[[SerialStartLocalize], Iterable[object]]
 
 
-def pairs_at(distance_mm: Callable[[int, int], int], ids: tuple[int, ...] = (1, 2, 3, 4, 5, 6),
-             rangings: int = 5) -> Script:
-    """Every ordered pair ranged `rangings` times at distance_mm(i, j), then the final report."""
-    mask = sum(1 << (a - 1) for a in ids)
-
+def pairs_at(distance_mm: Callable[[int, int], int], rangings: int = 5) -> Script:
+    """Every ordered pair of the request's anchors ranged `rangings` times at distance_mm(i, j),
+    then the final report (masks by index into the request's anchor list)."""
     def script(start: SerialStartLocalize) -> Iterator[object]:
-        for i in ids:
+        ids = list(start.anchor_ids[:start.anchor_count])
+        mask = (1 << len(ids)) - 1
+        for n, i in enumerate(ids):
             for j in ids:
                 if i != j:
                     for k in range(rangings):
                         yield SerialAnchorRange(session=start.session, initiator=i, responder=j, index=k,
                                                 distance_mm=distance_mm(i, j))
-            yield SerialLocalizeDone(session=start.session, anchor=i, answered_mask=mask & ~(1 << (i - 1)),
-                                     missing_mask=0, final=0)
-        yield SerialLocalizeDone(session=start.session, anchor=ids[-1], answered_mask=mask, missing_mask=0, final=1)
+            yield SerialLocalizeDone(session=start.session, anchor=i, answered_mask=mask & ~(1 << n),
+                                     missing_mask=0, end=LocalizeEnd.TURN)
+        yield SerialLocalizeDone(session=start.session, anchor=ids[-1], answered_mask=mask, missing_mask=0,
+                                 end=LocalizeEnd.COMPLETE)
     return script
 
 
 def endless(start: SerialStartLocalize) -> Iterator[object]:
     """Readings of the session, forever (a base station gone wrong)."""
+    a, b = start.anchor_ids[0], start.anchor_ids[1]
     for k in itertools.count():
-        yield SerialAnchorRange(session=start.session, initiator=1, responder=2, index=k % 256, distance_mm=3000)
+        yield SerialAnchorRange(session=start.session, initiator=a, responder=b, index=k % 256, distance_mm=3000)
 
 
 class FakeBase:
@@ -51,7 +53,7 @@ class FakeBase:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
-    def __enter__(self) -> "FakeBase":
+    def __enter__(self) -> FakeBase:
         self._thread.start()
         return self
 

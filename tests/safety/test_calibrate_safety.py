@@ -8,14 +8,16 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from uwbloc.protocol import SerialLocalizeDone, SerialStartLocalize, UwbLocalize, UwbLocalizeAck, decode_uwb
+from uwbloc.protocol import (LocalizeEnd, SerialLocalizeDone, SerialStartLocalize, UwbLocalize, UwbLocalizeAck,
+                             anchor_address, decode_uwb)
 from uwbloc.scenario import default_mapping
 
 from ..calibrate.room import build_room
 from .conftest import in_process, one_line_error
 from .fake_base import FakeBase, pairs_at
 
-ROOM = {1: (0, 0, 0.2), 2: (0, 6, 0.2), 3: (6, 0, 0.2), 4: (6, 6, 0.2), 5: (2, 3, 2.9), 6: (4, 3, 2.9)}
+# calibrate's default anchors: 0-5
+ROOM = {0: (0, 0, 0.2), 1: (0, 6, 0.2), 2: (6, 0, 0.2), 3: (6, 6, 0.2), 4: (2, 3, 2.9), 5: (4, 3, 2.9)}
 
 
 def true_mm(i: int, j: int) -> int:
@@ -29,19 +31,19 @@ def test_every_pair_at_five_metres_is_no_room(capsys, tmp_path: Path) -> None:  
             code, stdout, err = in_process(capsys, "calibrate", "--port", base.path, "--quiet", "--delays", delays,
                                            "--out", str(out))
         assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-        assert "antenna-delay offset" in err or "no placement" in err, err
+        assert any(why in err for why in ("antenna-delay offset", "no placement", "cm apart")), err
         assert not out.exists()                              # no anchors file from impossible distances
 
 
 def test_readings_beyond_uwb_range_are_dropped_and_named(capsys, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    far = lambda i, j: 2_147_483_000 if 6 in (i, j) else true_mm(i, j)  # noqa: E731
+    far = lambda i, j: 2_147_483_000 if 5 in (i, j) else true_mm(i, j)  # noqa: E731
     js = tmp_path / "cal.json"
     with FakeBase(pairs_at(far)) as base:
         code, stdout, err = in_process(capsys, "calibrate", "--port", base.path, "--quiet", "--json", str(js))
     assert code == 0, err
-    assert "beyond the 300 m" in stdout and "5-6" in stdout
+    assert "beyond the 300 m" in stdout and "4-5" in stdout
     d = json.loads(js.read_text())
-    assert "6" not in d["anchors"] and max(abs(a["offset_m"]) for a in d["anchors"].values()) < 0.01
+    assert "5" not in d["anchors"] and max(abs(a["offset_m"]) for a in d["anchors"].values()) < 0.01
     with FakeBase(pairs_at(lambda i, j: 2_147_483_000)) as base:
         one_line_error(capsys, "calibrate", "--port", base.path, "--quiet", needles=("only 0 anchors",))
 
@@ -53,11 +55,12 @@ def test_a_sequence_with_no_reading_is_run_again(capsys) -> None:  # type: ignor
     def script(start: SerialStartLocalize):  # type: ignore[no-untyped-def]
         starts.append(start.session)
         if len(starts) == 1:  # the first sequence: nobody answered
-            return [SerialLocalizeDone(session=start.session, anchor=0, answered_mask=0, missing_mask=0x3F, final=1)]
+            return [SerialLocalizeDone(session=start.session, anchor=0, answered_mask=0, missing_mask=0x3F,
+                                       end=LocalizeEnd.GAVE_UP)]
         return good(start)
 
     with FakeBase(script) as base:
-        code, _, err = in_process(capsys, "calibrate", "--port", base.path, "--ids", "1-6")
+        code, _, err = in_process(capsys, "calibrate", "--port", base.path, "--ids", "0-5")
     assert code == 0, err
     assert len(starts) == 2 and starts[0] != starts[1]
     assert "starting again (2 of 3)" in err
@@ -71,10 +74,10 @@ def test_a_lost_ack_and_a_lost_repeat_do_not_start_the_turn_under_the_senders_re
 
     def drop(frame: bytes, port: object) -> bool:  # for every receiver alike
         m = decode_uwb(frame)
-        if isinstance(m, UwbLocalizeAck) and m.hdr.src == 2 and "ack" not in lost:
+        if isinstance(m, UwbLocalizeAck) and m.hdr.src == anchor_address(2) and "ack" not in lost:
             lost["ack"] = frame
-        elif isinstance(m, UwbLocalize) and m.hdr.src == 1 and m.hdr.dst == 2 and "ack" in lost \
-                and "repeat" not in lost:
+        elif isinstance(m, UwbLocalize) and m.hdr.src == anchor_address(1) and m.hdr.dst == anchor_address(2) \
+                and "ack" in lost and "repeat" not in lost:
             lost["repeat"] = frame
         return frame in lost.values()
 

@@ -132,13 +132,15 @@ class Runner:
             problem = f"input files changed: {', '.join(changed)}"
         if os.environ.get("UWBLOC_FUZZ_LOG"):
             with open(os.environ["UWBLOC_FUZZ_LOG"], "a") as log:
-                log.write(f"{code}\t{' '.join(case.argv)[:120]}\t{err.strip().splitlines()[-1][:160] if err.strip() else ''}\n")
+                last = err.strip().splitlines()[-1][:160] if err.strip() else ""
+                log.write(f"{code}\t{' '.join(case.argv)[:120]}\t{last}\n")
         if problem is not None:
             self.failures.append(f"uwbloc {' '.join(argv)}\n  -> {problem}\n  stderr: {err[-1500:]}")
         shutil.rmtree(work, ignore_errors=True)
 
     def check(self) -> None:
-        assert not self.failures, f"{len(self.failures)} of {self.cases} cases failed:\n\n" + "\n\n".join(self.failures[:8])
+        assert not self.failures, \
+            f"{len(self.failures)} of {self.cases} cases failed:\n\n" + "\n\n".join(self.failures[:8])
 
 
 @pytest.fixture()
@@ -423,7 +425,8 @@ def with_number_replaced(valid: bytes, index: int, value: str) -> bytes:
 def test_odd_numbers_in_the_anchors_file(runner: Runner, index: int, value: str) -> None:
     text = with_number_replaced(ANCHORS, index, value)
     runner.run(Case(["anchors", "show", "{in}/a.yaml"], {"a.yaml": text}))
-    runner.run(Case(["anchors", "offset", "{in}/a.yaml", "0.00001", "0", "0", "--out", "{out}/b.yaml"], {"a.yaml": text}))
+    runner.run(Case(["anchors", "offset", "{in}/a.yaml", "0.00001", "0", "0", "--out", "{out}/b.yaml"],
+                    {"a.yaml": text}))
 
 
 CSV_EXTREMES = ("0", "-1", "-5", "1e308", "nan", "inf", "", "x", "1e10", "65.536", "18446744073709551616", "1e-300",

@@ -123,8 +123,9 @@ def test_a_full_disk_is_one_line_and_keeps_the_old_output(tmp_path: Path, anchor
 
 def test_devices_are_written_in_place_never_replaced(capsys, anchors_file: Path, recording: Path) -> None:  # type: ignore[no-untyped-def]
     import stat
-    code, _, err = in_process(capsys, "replay", "--anchors", str(anchors_file), "--ranges", str(recording / "ranges.csv"),
-                              "--out", "/dev/null", "--json", "/dev/null", "--quiet", "--no-plots")
+    code, _, err = in_process(capsys, "replay", "--anchors", str(anchors_file),
+                              "--ranges", str(recording / "ranges.csv"), "--out", "/dev/null", "--json", "/dev/null",
+                              "--quiet", "--no-plots")
     assert code == 0, err
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
     assert not [p for p in os.listdir("/dev") if p.startswith(".null.")]

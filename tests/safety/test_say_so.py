@@ -28,7 +28,8 @@ def test_a_duplicate_anchor_id_in_a_scenario_is_refused(capsys, tmp_path: Path) 
 def test_duplicate_keys_are_refused_in_every_yaml(capsys, tmp_path: Path, name: str, text: str | None,
                                                   argv: list[str]) -> None:  # type: ignore[no-untyped-def]
     f = tmp_path / name
-    f.write_text(text if text is not None else default_text().replace("duration_s: 30.0\n", "duration_s: 30.0\nduration_s: 5.0\n"))
+    twice = default_text().replace("duration_s: 30.0\n", "duration_s: 30.0\nduration_s: 5.0\n")
+    f.write_text(text if text is not None else twice)
     one_line_error(capsys, *[a.format(f=f) for a in argv], needles=("duplicate key",))
 
 
@@ -37,7 +38,8 @@ def test_truth_without_time_in_common_is_an_error(capsys, tmp_path: Path, anchor
     truth = tmp_path / "truth.csv"
     truth.write_text("t_ms,x_m,y_m,z_m\n9000000,1,1,1\n9000100,1,1,1\n")
     one_line_error(capsys, "replay", "--anchors", str(anchors_file), "--ranges", str(recording / "ranges.csv"),
-                   "--truth", str(truth), "--out", str(tmp_path / "e.csv"), "--no-plots", needles=("no time in common",))
+                   "--truth", str(truth), "--out", str(tmp_path / "e.csv"), "--no-plots",
+                   needles=("no time in common",))
 
 
 @pytest.mark.parametrize("extra", [["--out", "rec"], ["--json", "m.json"], ["--anchors", "a.yaml"]])
@@ -68,8 +70,8 @@ def test_event_lines_count_from_the_start_as_status_lines_do(tmp_path: Path) -> 
     sc = default_mapping()
     sc["radio"]["anchor_failures"] = [{"id": 2, "from_s": 0.5, "to_s": 1000.0}]
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(sc))
-    r = subprocess.run([sys.executable, "-m", "uwbloc", "run", "--uri", "sim://", "--scenario", str(tmp_path / "s.yaml"),
-                        "--duration", "3"], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-m", "uwbloc", "run", "--uri", "sim://", "--scenario",
+                        str(tmp_path / "s.yaml"), "--duration", "3"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     times = [float(t) for t in re.findall(r"^t=\s*([0-9.]+) s", r.stderr, flags=re.M)]
     dead = [ln for ln in r.stderr.splitlines() if "anchor 2" in ln and "dead" in ln]

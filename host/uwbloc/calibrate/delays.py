@@ -20,7 +20,7 @@ from typing import Literal
 
 import numpy as np
 
-from uwbloc.outputs import write_text_atomic
+from uwbloc.fileio import write_text_atomic
 from uwbloc.protocol import SPEED_OF_LIGHT_MPS, TICK_HZ
 
 from .errors import CalibrationError
@@ -68,7 +68,7 @@ def fit_delays(initial: dict[int, np.ndarray], pairs: dict[tuple[int, int], tupl
     plain = refine(initial, pairs, refs, "none")
     if mode == "off":
         return DelayFit(plain, "none", None, "antenna-delay offsets not estimated (--delays off)")
-    wanted: tuple[OffsetModel, ...] = ("per-anchor", "common") if mode == "auto" else (mode,)  # type: ignore[assignment]
+    wanted: tuple[OffsetModel, ...] = ("per-anchor", "common") if mode == "auto" else (mode,)
     reasons: list[str] = []
     estimate: Refinement | None = None
     for model in wanted:

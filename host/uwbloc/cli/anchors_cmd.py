@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from uwbloc.anchors import AnchorFileError, AnchorSet, check_geometry, load_anchors, parse_anchors, save_anchors
+from uwbloc.anchors import AnchorFileError, AnchorSet, check_geometry, load_anchors, save_anchors
 
 from .errors import UserError
 
@@ -54,8 +54,7 @@ def describe(anchors: AnchorSet) -> str:
 
 def _write(anchors: AnchorSet, args: argparse.Namespace, what: str) -> int:
     target = args.out or args.file
-    parse_anchors(anchors.to_mapping(), f"{target} (as changed)")  # the checks reading it back would make
-    save_anchors(target, anchors)
+    save_anchors(target, anchors)  # refuses what reading it back would refuse
     print(f"{args.file}: {what}; written to {target}")
     print(describe(anchors))
     return 0

@@ -9,47 +9,52 @@ from typing import Any
 
 import numpy as np
 
-from uwbloc.anchors import AnchorSet, save_anchors
+from uwbloc.anchors import AnchorSet, anchor_id_problem, save_anchors
 from uwbloc.calibrate import plausible
 from uwbloc.calibrate.delays import DELAY_MODES, write_host_config
 from uwbloc.calibrate.errors import CalibrationError
 from uwbloc.calibrate.frame import to_frame
-from uwbloc.calibrate.link import BaseStationLink, LocalizeRequest, LocalizeRun
+from uwbloc.calibrate.link import BaseStationLink, LocalizeRequest, LocalizeRun, ids_of
 from uwbloc.calibrate.pairs import PairFilter
-from uwbloc.calibrate.report import summary, to_json
+from uwbloc.calibrate.report import pair_bias, pair_bias_lines, summary, to_json
 from uwbloc.calibrate.solve import Calibration, CalibrationOptions, calibrate
-
+from uwbloc.fileio import check_paths, write_json
 from uwbloc.limits import MAX_BAUD, MAX_RUN_S, MIN_BAUD
-from uwbloc.outputs import check_paths
+from uwbloc.protocol import ID_MAX, MAX_ANCHORS
+from uwbloc.range_bias import AnchorBias, RangeBiasModel
 
+from . import bias_cmd
 from .bounds import count, seconds
 from .errors import UserError
 from .progress import Progress
-from .sim_cmd import write_json
 
-DEFAULT_IDS = (1, 2, 3, 4, 5, 6)  # the seed's system: six anchors
+DEFAULT_IDS = (0, 1, 2, 3, 4, 5)  # the seed's system: six anchors, numbered from 0 as the Crazyflie does
 
 
 def add_parser(sub: Any) -> None:
     p = sub.add_parser(
         "calibrate", help="self-localize the anchors (base station or --sim), write the anchors file",
-        usage="uwbloc calibrate (--port DEV | --sim [--scenario FILE]) [options]",  # short: errors stay 2 lines
+        usage="uwbloc calibrate (--port DEV | --sim [--scenario FILE]) [options] | uwbloc calibrate bias ...",
+        # short: errors stay 2 lines
         description="Start the anchors' self-localization through the base station (seed 4.3.2): each anchor in "
                     "turn ranges every other one; the host averages and filters the distances, builds the "
-                    "reference frame (anchor 1 at the origin, anchor 3 on +x, anchor 2 in the xy-plane with y > 0), "
+                    "reference frame on the three lowest ids i < j < k (i at the origin, k on +x, j in the xy-plane "
+                    "with y > 0), "
                     "places the others, refines the whole problem, estimates antenna-delay offsets when the pairs "
                     "allow, and prints a table of positions and residuals. --sim runs the same serial protocol "
-                    "against the simulated room through a pseudo-terminal.")
-    src = p.add_mutually_exclusive_group(required=True)
+                    "against the simulated room through a pseudo-terminal. `uwbloc calibrate bias` fits the "
+                    "anchors' range bias against motion-capture truth instead.")
+    src = p.add_mutually_exclusive_group()  # one of them, unless `bias` (checked in run)
     src.add_argument("--port", metavar="DEV", help="the base station's serial port, e.g. /dev/ttyACM0")
     src.add_argument("--sim", action="store_true", help="calibrate the simulated room of --scenario")
-    p.add_argument("--scenario", metavar="FILE", help="with --sim: scenario YAML (true anchors, radio); default: embedded")
+    p.add_argument("--scenario", metavar="FILE",
+                   help="with --sim: scenario YAML (true anchors, radio); default: embedded")
     p.add_argument("--seed", type=int, metavar="N", help="with --sim: random seed (overrides the scenario)")
     p.add_argument("--serial-faults", type=float, metavar="P", default=0.0,
                    help="with --sim: corrupt each base-station frame with probability P per fault "
                         "(inserted garbage, a flipped bit, a cut frame)")
-    p.add_argument("--ids", metavar="IDS", help="anchors taking part, e.g. 1-6 or 1,2,3,5 "
-                                                "(default 1-6; with --sim the scenario's)")
+    p.add_argument("--ids", metavar="IDS", help="anchors taking part (0-255), e.g. 0-5 or 1,2,3,5 "
+                                                "(default 0-5; with --sim the scenario's)")
     p.add_argument("--rangings", type=int, default=20, metavar="N", help="rangings per anchor and direction (1-255)")
     p.add_argument("--pair-timeout-ms", type=int, default=50, metavar="MS",
                    help="give up on a pair after this long without a good ranging (1-65535)")
@@ -57,7 +62,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--timeout", type=seconds(MAX_RUN_S), metavar="S",
                    help="give up when the sequence has not ended after S seconds (default: twice the longest "
                         "the anchors and rangings asked for can take, plus 10 s)")
-    p.add_argument("--reference", metavar="I,J,K", help="reference anchors (default: 1,2,3, or the first that answer)")
+    p.add_argument("--reference", metavar="I,J,K",
+                   help="reference anchors (default: the three lowest ids, or the lowest that answer)")
     p.add_argument("--reject", type=float, default=4.0, metavar="K",
                    help="drop readings more than K robust standard deviations from their pair's median")
     p.add_argument("--delays", choices=DELAY_MODES, default="auto",
@@ -70,13 +76,17 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--out", metavar="FILE", help="write the anchors file (cfclient's YAML format)")
     p.add_argument("--host-config", metavar="FILE",
                    help="write a host settings file with the antenna-delay offsets (for --config of sim, replay, run)")
+    p.add_argument("--write-bias", action="store_true",
+                   help="with --out: write each anchor's antenna-delay offset, estimated from the pairs, into the "
+                        "anchors file as its constant range bias (range_bias const_m); without it they are only shown")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON ('-' for stdout)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
+    bias_cmd.add_parser(p.add_subparsers(dest="calibrate_verb", metavar="bias", parser_class=type(p)))
 
 
 def parse_ids(text: str, what: str) -> tuple[int, ...]:
-    """'1-6', '1,2,3,5', '1-3,7' -> sorted ids in 1..16."""
+    """'0-5', '1,2,3,5', '1-3,7' -> sorted anchor ids (0-255, at most MAX_ANCHORS)."""
     out: set[int] = set()
     try:
         for part in text.split(","):
@@ -87,10 +97,12 @@ def parse_ids(text: str, what: str) -> tuple[int, ...]:
             elif part:
                 out.add(int(part))
     except ValueError:
-        raise UserError(f"{what}: {text!r} is not a list of anchor ids (e.g. 1-6 or 1,2,3,5)") from None
-    bad = [i for i in out if not 1 <= i <= 16]
+        raise UserError(f"{what}: {text!r} is not a list of anchor ids (e.g. 0-5 or 1,2,3,5)") from None
+    bad = [i for i in out if anchor_id_problem(i) is not None]
     if bad or not out:
-        raise UserError(f"{what}: anchor ids are 1-16, got {text!r}")
+        raise UserError(f"{what}: anchor ids are 0-{ID_MAX}, got {text!r}")
+    if len(out) > MAX_ANCHORS:
+        raise UserError(f"{what}: {len(out)} anchors, one run handles at most {MAX_ANCHORS}")
     return tuple(sorted(out))
 
 
@@ -102,19 +114,21 @@ def _options(args: argparse.Namespace) -> CalibrationOptions:
             refs = tuple(int(x) for x in parts)
         except ValueError:
             refs = ()
-        if len(refs) != 3 or len(set(refs)) != 3 or not all(1 <= r <= 16 for r in refs):
-            raise UserError(f"--reference: three different anchor ids, e.g. 1,2,3 (got {args.reference!r})")
+        if len(refs) != 3 or len(set(refs)) != 3 or any(anchor_id_problem(r) is not None for r in refs):
+            raise UserError(f"--reference: three different anchor ids, e.g. 0,1,2 (got {args.reference!r})")
     if not args.reject > 1:
         raise UserError(f"--reject must be > 1, not {args.reject}")
     if not all(np.isfinite(args.offset)):
         raise UserError(f"--offset: DX DY DZ must be finite numbers, got {' '.join(str(v) for v in args.offset)}")
     above = parse_ids(args.above, "--above") if args.above else ()
+    dx, dy, dz = (float(v) for v in args.offset)
     return CalibrationOptions(references=refs, pair_filter=PairFilter(reject_k=args.reject),  # type: ignore[arg-type]
-                              delays=args.delays, mirror=args.mirror, above=above,
-                              offset=tuple(args.offset))  # type: ignore[arg-type]
+                              delays=args.delays, mirror=args.mirror, above=above, offset=(dx, dy, dz))
 
 
 def _check_args(args: argparse.Namespace) -> None:
+    if not args.port and not args.sim:
+        raise UserError("one of the arguments --port --sim is required (or `uwbloc calibrate bias`)")
     if not 1 <= args.rangings <= 255:
         raise UserError(f"--rangings must be in 1-255, not {args.rangings}")
     if not 1 <= args.pair_timeout_ms <= 65535:
@@ -123,6 +137,10 @@ def _check_args(args: argparse.Namespace) -> None:
         raise UserError("--scenario, --seed and --serial-faults go with --sim")
     if not 0 <= args.serial_faults < 1:
         raise UserError(f"--serial-faults must be in [0, 1), not {args.serial_faults}")
+    if args.write_bias and not args.out:
+        raise UserError("--write-bias writes into the anchors file: give --out FILE")
+    if args.write_bias and args.host_config:
+        raise UserError("--write-bias and --host-config would each subtract the same offsets: choose one")
 
 
 class _Progress:
@@ -137,9 +155,10 @@ class _Progress:
     def __call__(self, run: LocalizeRun) -> None:
         if not self.enabled:
             return
+        ids = run.request.anchor_ids
         for anchor, done in list(run.turns.items())[self.turns_seen:]:
-            ranged = ", ".join(str(a) for a in range(1, 17) if done.answered_mask >> (a - 1) & 1) or "none"
-            silent = ", ".join(str(a) for a in range(1, 17) if done.missing_mask >> (a - 1) & 1)
+            ranged = ", ".join(str(a) for a in ids_of(done.answered_mask, ids)) or "none"
+            silent = ", ".join(str(a) for a in ids_of(done.missing_mask, ids))
             self.bar.done()
             print(f"anchor {anchor}: ranged {ranged}" + (f"; no answer from {silent}" if silent else ""),
                   file=sys.stderr)
@@ -175,8 +194,9 @@ def _localize(link: BaseStationLink, req: LocalizeRequest, quiet: bool) -> Local
 def _no_readings(run: LocalizeRun) -> str:
     if run.final is None:
         return "no final report"
-    answered = [a for a in range(1, 17) if run.final.answered_mask >> (a - 1) & 1]
-    return f"{'anchors ' + ', '.join(map(str, answered)) if answered else 'nobody'} answered after {run.wall_s * 1e3:.0f} ms"
+    answered = ids_of(run.final.answered_mask, run.request.anchor_ids)
+    who = "anchors " + ", ".join(map(str, answered)) if answered else "nobody"
+    return f"{who} answered after {run.wall_s * 1e3:.0f} ms"
 
 
 def _truth(cal: Calibration, true: AnchorSet, true_offsets: dict[int, float]) -> dict[str, Any]:
@@ -259,14 +279,27 @@ def run(args: argparse.Namespace) -> int:
     if true_anchors is not None:
         extra["truth"] = _truth(cal, true_anchors, true_offsets)
         print(_truth_lines(extra["truth"]))
+    bias = pair_bias(cal)
+    if args.write_bias and not bias:
+        raise CalibrationError(f"--write-bias: the pairs give no antenna-delay offsets ({cal.delays.note})")
+    for line in pair_bias_lines(cal, args.out if args.write_bias else None):
+        print(line)
+    extra["pair_bias"] = {"written": bool(args.write_bias),
+                          "anchors": {str(a): {"const_m": round(b, 5), "std_m": round(sd, 5)}
+                                      for a, (b, sd) in bias.items()}}
     if args.out:
         # a tenth of a millimetre is far below what ranging resolves, and keeps the file readable
-        save_anchors(args.out, AnchorSet(cal.anchors.ids, np.round(cal.anchors.positions, 4)))
+        anchors = AnchorSet(cal.anchors.ids, np.round(cal.anchors.positions, 4))
+        if args.write_bias:
+            terms = {a: AnchorBias(const_m=round(b, 5)) for a, (b, _) in bias.items() if a in anchors}
+            anchors = AnchorSet(anchors.ids, anchors.positions,
+                                RangeBiasModel.from_terms(terms, dict(zip(anchors.ids, anchors.positions))))
+        save_anchors(args.out, anchors)
         print(f"anchors file written: {args.out}")
     if args.host_config:
         write_host_config(args.host_config, cal.offsets_applied, cal.delays.note)
         print(f"host settings written: {args.host_config}")
-    write_json(to_json(cal, result, extra), args.json)
+    write_json(args.json, to_json(cal, result, extra))
     if len(cal.anchors) < 4:
         raise CalibrationError(f"only {len(cal.anchors)} anchors located: a flight needs 4 (see the table above)")
     return 0

@@ -43,7 +43,7 @@ class LinkLog(logging.Handler):
         self._saved: list[tuple[logging.Logger, int, bool]] = []
 
     # --- wiring
-    def install(self, *logger_names: str, silence: tuple[str, ...] = ()) -> "LinkLog":
+    def install(self, *logger_names: str, silence: tuple[str, ...] = ()) -> LinkLog:
         """Route these loggers here, exclusively (no tracebacks through logging's last resort);
         `silence` loggers lose their warnings (what the caller reports itself, as link events)."""
         for name in logger_names + silence:

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from uwbloc.outputs import make_folder
+from uwbloc.fileio import make_folder
 from uwbloc.plots import FORMATS, RunData, load_recording, plot_run
 
 

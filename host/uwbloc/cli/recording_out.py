@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from uwbloc.outputs import prepare_recording_dir
+from uwbloc.fileio import prepare_recording_dir
 
 
 def recording_files() -> list[str]:

@@ -9,22 +9,23 @@ from typing import Any
 
 from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
 from uwbloc.bounded import DEFAULT_CAPACITY, resident_mb
+from uwbloc.fileio import check_paths, write_json
+from uwbloc.host_settings import load_host_config
 from uwbloc.limits import MAX_RUN_S
 from uwbloc.link.cflib_link import ReconnectStopped
 from uwbloc.link.transport import LinkError, Transport
-from uwbloc.outputs import check_paths
 from uwbloc.pipeline.pose import Pose
 from uwbloc.pipeline.runner import HostPipeline
 from uwbloc.protocol import PROTO_VERSION
 from uwbloc.recording import CsvSink, Recorder
 from uwbloc.report import RunRecord, pipeline_metrics, table
 
+from .bias_note import announce
 from .bounds import seconds
-from .config_file import load_host_config
 from .errors import UserError
 from .link_log import LinkLog
+from .progress import print_event
 from .recording_out import prepare_out
-from .sim_cmd import write_json
 
 POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_deg", "pitch_deg", "yaw_deg", "status")
 
@@ -77,14 +78,13 @@ def open_uri(args: argparse.Namespace, link_log: LinkLog) -> tuple[Transport, An
         raise UserError("--scenario is for --uri sim:// only")
     if not args.anchors:
         raise UserError(f"--anchors FILE is needed with --uri {uri}")
-    from uwbloc.link.cflib_link import ReconnectingTransport  # cflib only for cflib links
-    from uwbloc.link.uri import make_transport
+    from uwbloc.link.cflib_link import CflibTransport, ReconnectingTransport
 
     anchors = load_anchors(args.anchors)
     # cflib logs every link error with a traceback, uwbloc.link each retry: one line per problem instead
     link_log.install("cflib", silence=("uwbloc.link",))
     # A lost link (a Crazyflie reboot, a restarted simulator) is retried for 30 s, then fatal.
-    transport = ReconnectingTransport(make_transport(uri), retry_for_s=30.0, retry_open=True,
+    transport = ReconnectingTransport(CflibTransport(uri), retry_for_s=30.0, retry_open=True,
                                       on_event=lambda ev: _link_event(ev, link_log))
     return transport, anchors, None
 
@@ -110,6 +110,7 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
     if args.force and not args.out:
         raise UserError("--force goes with --out")
     transport, anchors, arena = open_uri(args, link_log)
+    bias = announce(anchors, args.anchors)
     if args.out:  # every input read and checked: only now may an older recording go
         prepare_out(args.out, args.force)
     bounded = args.duration is not None and hasattr(transport, "stop_at")
@@ -122,9 +123,9 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
     poses = _pose_sink(args.poses)
     quiet = args.quiet
     t0 = transport.clock.now()  # status and event lines count from here (the recording keeps the link clock)
-    pipeline = HostPipeline(transport, anchors, settings, recorder,
-                            on_event=None if quiet else lambda e: print(f"t={e.t - t0:7.2f} s  {e.message}",
-                                                                        file=sys.stderr))
+    pipeline = HostPipeline(transport, anchors, settings, recorder)
+    if not quiet:
+        pipeline.on_event(lambda e: print_event(e, t0))
     record = RunRecord(capacity=DEFAULT_CAPACITY)
 
     def truth_at(t: float) -> Any:
@@ -168,6 +169,7 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
     memory["end"] = resident_mb()
     metrics: dict[str, Any] = {"source": args.uri, "wall_s": time.monotonic() - wall0, "run_s": t_last - t0}
     metrics.update(pipeline_metrics(pipeline, record, anchors, settings.localizer.range_std_m))
+    metrics["range_bias"] = bias
     if memory["end"] is not None:
         metrics["memory_mb"] = memory
     if link_log.counts:
@@ -177,7 +179,7 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
     repeats = link_log.repeats_line()
     if repeats and not quiet:
         print(repeats, file=sys.stderr)
-    write_json(metrics, args.json)
+    write_json(args.json, metrics)
     if recorder is not None:
         recorder.write_json("metrics.json", metrics)
     if link_error is not None:

@@ -3,22 +3,23 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uwbloc.anchors import load_anchors
-from uwbloc.estimate.config import describe
+from uwbloc.fileio import check_paths, write_json
+from uwbloc.host_settings import describe_host, load_host_config, read_host_section
 from uwbloc.limits import MAX_SIM_S
-from uwbloc.outputs import check_paths, write_json_atomic
-from uwbloc.scenario import Scenario, default_text, load_scenario
 
+from .bias_note import announce
 from .bounds import seconds
-from .config_file import load_host_config, read_host_section
 from .errors import UserError
+from .progress import Progress, print_event
 from .recording_out import prepare_out
-from uwbloc.sim.session import SimSession
+
+if TYPE_CHECKING:
+    from uwbloc.scenario import Scenario
 
 
 def add_parser(sub: Any) -> None:
@@ -37,9 +38,11 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--force", action="store_true", help="with --out: replace the recording already in DIR")
     p.add_argument("--anchors", metavar="FILE", help="anchors file the host uses (e.g. from `uwbloc calibrate`); "
                                                      "the simulated anchors stay where the scenario puts them")
-    p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section), replacing the scenario's")
+    p.add_argument("--config", metavar="FILE",
+                   help="host settings (YAML with a `host:` section), replacing the scenario's")
     p.add_argument("--print-scenario", action="store_true", help="print the default scenario and exit")
-    p.add_argument("--print-host-config", action="store_true", help="print every host (localizer) key with its default")
+    p.add_argument("--print-host-config", action="store_true",
+                   help="print every key of the `host:` section with its default")
     p.add_argument("--serve-udp", type=int, metavar="PORT",
                    help="serve the simulated Crazyflie over CRTP/UDP on 127.0.0.1:PORT in real time (for "
                         "`uwbloc run --uri udp://127.0.0.1:PORT` or any cflib client) until --duration or Ctrl-C")
@@ -56,15 +59,6 @@ def apply_overrides(sc: Scenario, duration: float | None, seed: int | None) -> S
     if seed is not None:
         sc = dataclasses.replace(sc, arena=dataclasses.replace(sc.arena, seed=seed))
     return sc
-
-
-def write_json(metrics: dict[str, Any], target: str | None) -> None:
-    if target is None:
-        return
-    if target == "-":
-        print(json.dumps(metrics, indent=2, default=float))
-        return
-    write_json_atomic(target, metrics)
 
 
 def serve_udp(sc: Scenario, port: int, duration: float | None, quiet: bool) -> int:
@@ -90,11 +84,16 @@ def serve_udp(sc: Scenario, port: int, duration: float | None, quiet: bool) -> i
 
 
 def run(args: argparse.Namespace) -> int:
+    # The simulator is imported here, not at the top: `uwbloc run` on hardware builds this
+    # parser too and must not load it.
+    from uwbloc.scenario import default_text, load_scenario
+    from uwbloc.sim_session import SimSession
+
     if args.print_scenario:
         sys.stdout.write(default_text())
         return 0
     if args.print_host_config:
-        sys.stdout.write(describe())
+        sys.stdout.write(describe_host())
         return 0
     if args.serve_udp is not None:
         ignored = [name for name, v in (("--out", args.out), ("--json", args.json), ("--anchors", args.anchors),
@@ -114,12 +113,22 @@ def run(args: argparse.Namespace) -> int:
         sc = dataclasses.replace(sc, host=load_host_config(args.config),
                                  mapping={**sc.mapping, "host": read_host_section(args.config)})
     host_anchors = load_anchors(args.anchors) if args.anchors else None
+    bias = announce(host_anchors, args.anchors) if host_anchors is not None else None
     if args.out:  # every input read and checked: only now may an older recording go
         prepare_out(args.out, args.force)
-    session = SimSession(sc, out=args.out, quiet=args.quiet, host_anchors=host_anchors)
-    metrics = session.run()
+    session = SimSession(sc, out=args.out, host_anchors=host_anchors)
+    progress = None
+    if not args.quiet:
+        session.pipeline.on_event(print_event)
+        bar = Progress("sim", sc.duration_s)
+
+        def progress(done_s: float, total_s: float) -> None:
+            bar.update(done_s, f"{done_s / max(bar.elapsed, 1e-9):.0f}x real time")
+    metrics = session.run(progress) | {"range_bias": bias}
+    if progress is not None:
+        bar.done()
     print(session.summary(metrics))
-    write_json(metrics, args.json)
+    write_json(args.json, metrics)
     if args.out and not args.no_plots:  # the figures of the recording, next to it (uwbloc plot)
         from uwbloc.plots import load_recording
 

@@ -6,14 +6,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from uwbloc.plots.data import recorded_host_mapping
+from uwbloc.fileio import check_paths, make_folder, write_json
+from uwbloc.host_settings import load_host_config, read_host_section
+from uwbloc.recording import RECORDING_READS, recorded_host_mapping
 from uwbloc.tune import BY_METHOD, TuneResult, tune_recording, write_config
 
-from uwbloc.outputs import check_paths, make_folder
-from uwbloc.recording import RECORDING_READS
-
-from .config_file import load_host_config, read_host_section
-from .sim_cmd import write_json
 
 
 def add_parser(sub: Any) -> None:
@@ -86,5 +83,5 @@ def run(args: argparse.Namespace) -> int:
         make_folder(out, "--out")
         path = style.save(plot_tuning(result, Path(args.recording).resolve().name), out / f"tune_{result.method}.png")
         print(f"  figure: {path}")
-    write_json(result.to_dict(), args.json)
+    write_json(args.json, result.to_dict())
     return 0

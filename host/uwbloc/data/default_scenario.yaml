@@ -4,6 +4,8 @@
 
 duration_s: 30.0
 seed: 1                       # same seed, same run, bit for bit
+hardware_seed: null           # the devices' clocks and antenna delays; null: drawn from `seed`. Set it
+                              # to fly the same hardware under several seeds (a calibration, then a flight)
 
 # Anchor positions in metres: the same mapping as an anchors file (cfclient's format).
 # A 6 x 6 x 3 m room: four anchors on low stands in the corners, two on the ceiling. Anchors
@@ -32,9 +34,11 @@ radio:
   range_noise_m: 0.05         # std of one ranging, from first-path timestamp jitter
   outlier_prob: 0.02          # a link is blocked (NLOS) for one coherence time with this probability
   outlier_bias_m: 0.5         # extra path of a blocked link
+  coherence_s: 0.003          # how long one blocked-or-not draw holds for a link
   loss_prob: 0.05             # each frame is lost with this probability (4 frames per ranging)
   corrupt_prob: 0.0           # each frame gets a bit error (FCS fails) with this probability
   clock_drift_ppm: 10.0       # every crystal is off by a uniform draw in +-this
+  antenna_delay_ticks: 16436  # nominal TX and RX antenna delay of a DW1000 at 64 MHz PRF
   antenna_delay_spread_ticks: 0.0   # std of each DW1000's antenna delay error (15.65 ps ticks);
                                     # uncalibrated hardware: ~50 ticks, +-10-40 cm range bias
   mcu_latency_us: 150.0       # from a radio interrupt to the next transmission
@@ -55,11 +59,11 @@ crazyflie:
     drift_threshold_dps: 60.0 # yaw drifts while turning faster than this
     drift_gain: 0.02          # degrees of drift per degree turned beyond the threshold
   firmware:                   # the deck's tag engine and distance table
-    reply_timeout_us: 1000
-    ranging_gap_us: 300
-    threshold_mm: 0           # onboard eq. 5.2 delta-d; 0 = off (the host corrects instead)
+    # reply_timeout_us, ranging_gap_us and stale_us default to the deck's own values, the
+    # engine-parameter table of protocol/uwbloc.yaml (TAG_*); set them here only to experiment.
+    threshold_mm: 0           # onboard eq. 5.2 delta-d; 0 = off (the host corrects instead);
+                              # host.onboard_threshold_mm / onboard_rho_permille replace these at start
     rho_permille: 1000
-    stale_us: 300000
 
 # The host: polling, attitude correction, and the localizer (keys: `uwbloc sim --print-host-config`).
 host:

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from uwbloc.outputs import write_text_atomic
+from uwbloc.fileio import write_text_atomic
 
 from .analysis import Skip, position_errors
 from .data import RunData

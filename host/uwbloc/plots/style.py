@@ -3,13 +3,15 @@ colours that stay the same from figure to figure, titles that name the run."""
 from __future__ import annotations
 
 import io
+import math
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from uwbloc.outputs import write_bytes_atomic
+from uwbloc.fileio import write_bytes_atomic
 
 from .data import RunData
 
@@ -51,3 +53,17 @@ def save(fig: Figure, path: Path) -> Path:
     fig.savefig(image, format=path.suffix[1:])
     write_bytes_atomic(path, image.getvalue())  # a crash leaves the old figure or the new one
     return path
+
+
+def grid_shape(n: int) -> tuple[int, int]:
+    """Rows and columns of a grid of n per-anchor panels."""
+    cols = 2 if n <= 8 else 4
+    return math.ceil(n / cols), cols
+
+
+def finish_grid(axes: np.ndarray, used: int, cols: int, xlabel: str) -> None:
+    """Hide the panels a grid does not need; label the x axis on the bottom row of those it does."""
+    for ax in axes[used:]:
+        ax.set_visible(False)
+    for ax in axes[max(0, used - cols):used]:
+        ax.set_xlabel(xlabel)

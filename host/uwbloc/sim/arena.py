@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 from uwbloc.anchors import AnchorSet
 from uwbloc.core.engines import AnchorEngine, AnchorSettings, LocalizeSettings, RadioEvent, TagEngine, TagSettings
-from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID, AppType, PollKind
+from uwbloc.protocol import (ADDR_TAG_BASE, PAN_ID, PARAM_TAG_RANGING_GAP_US, PARAM_TAG_REPLY_TIMEOUT_US,
+                             PARAM_TAG_STALE_US, AppType, PollKind, anchor_address)
 
 from .attitude import AttitudeModel, OnboardAttitude, true_attitude
 from .clock import WRAP, DeviceClock
@@ -21,6 +22,13 @@ from .trajectory import Trajectory, TrajectoryConfig
 
 
 _ATTITUDE_POLL = bytes([AppType.POLL, PollKind.ATTITUDE])
+
+Vec3 = tuple[float, float, float]
+
+
+def _fixed(p: Vec3) -> Callable[[float], Vec3]:
+    """An anchor's position at any time."""
+    return lambda _t: p
 
 
 @dataclass(frozen=True)
@@ -32,12 +40,13 @@ class AnchorFailure:
 
 @dataclass(frozen=True)
 class TagFirmware:
-    """Settings of the deck firmware's tag engine and distance table."""
-    reply_timeout_us: int = 1000
-    ranging_gap_us: int = 300
+    """Settings of the deck firmware's tag engine and distance table; the defaults are the
+    engine-parameter table the deck app runs with (protocol/uwbloc.yaml `parameters`)."""
+    reply_timeout_us: int = PARAM_TAG_REPLY_TIMEOUT_US
+    ranging_gap_us: int = PARAM_TAG_RANGING_GAP_US
     threshold_mm: int = 0          # onboard eq. 5.2 off by default: the host applies it
     rho_permille: int = 1000
-    stale_us: int = 300_000
+    stale_us: int = PARAM_TAG_STALE_US
 
 
 @dataclass(frozen=True)
@@ -49,6 +58,7 @@ class ArenaConfig:
     firmware: TagFirmware = field(default_factory=TagFirmware)
     anchor_failures: tuple[AnchorFailure, ...] = ()
     seed: int = 1
+    hardware_seed: int | None = None  # the devices' clocks and antenna delays (None: from seed)
 
 
 @dataclass(frozen=True)
@@ -63,7 +73,7 @@ class SimCrazyflie:
     """The flying tag: a trajectory, the deck's tag engine on a simulated DW1000, and the
     onboard attitude estimate; it answers app-channel requests like the deck firmware."""
 
-    def __init__(self, arena: "Arena", cfg: ArenaConfig, clock: DeviceClock, delays: tuple[float, float]) -> None:
+    def __init__(self, arena: Arena, cfg: ArenaConfig, clock: DeviceClock, delays: tuple[float, float]) -> None:
         self.arena = arena
         self.trajectory = Trajectory(cfg.trajectory)
         model = cfg.radio
@@ -89,8 +99,8 @@ class SimCrazyflie:
         seq = self._table.seq
         if seq != self._seq:
             self._seq = seq
-            target, mm, _ = self.engine.last_result
-            r = Ranging(self.arena.loop.now, target, mm)
+            anchor, mm, _ = self.engine.last_result
+            r = Ranging(self.arena.loop.now, anchor, mm)
             if self.keep_rangings:
                 self.rangings.append(r)
             if self.on_ranging is not None:
@@ -116,17 +126,20 @@ class Arena:
         with or without the Crazyflie for a given seed."""
         self.cfg = cfg
         self.rng = random.Random(cfg.seed)
+        # The same devices under every seed when the scenario fixes them (a second flight of the
+        # same hardware); else drawn first from the run's own generator.
+        self._hardware_rng = random.Random(cfg.hardware_seed) if cfg.hardware_seed is not None else self.rng
         self.loop = EventLoop()
         self.medium = Medium(self.loop, cfg.radio, self.rng)
         self.anchors: dict[int, RadioNode] = {}
         self.anchor_engines: dict[int, AnchorEngine] = {}
         for aid, pos in zip(cfg.anchors.ids, cfg.anchors.positions):
             p = (float(pos[0]), float(pos[1]), float(pos[2]))
-            node = RadioNode(self.medium, f"anchor {aid}", aid, PAN_ID, self._clock(), lambda t, p=p: p,
+            node = RadioNode(self.medium, f"anchor {aid}", anchor_address(aid), PAN_ID, self._clock(), _fixed(p),
                              *self._delays())
             # In self-localization an anchor ranges the others as the deck does: the nominal
             # antenna delays subtracted in software.
-            engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, address=aid, localize=LocalizeSettings(
+            engine = AnchorEngine(node, AnchorSettings(pan_id=PAN_ID, anchor_id=aid, localize=LocalizeSettings(
                 antenna_delay_ticks=2 * cfg.radio.antenna_delay_ticks)))
             node.engine = engine
             self.medium.add(node)
@@ -146,13 +159,14 @@ class Arena:
 
     def _clock(self) -> DeviceClock:
         ppm = self.cfg.radio.clock_drift_ppm
-        return DeviceClock(self.rng.randrange(WRAP), self.rng.uniform(-ppm, ppm))
+        return DeviceClock(self._hardware_rng.randrange(WRAP), self._hardware_rng.uniform(-ppm, ppm))
 
     def _delays(self) -> tuple[float, float]:
         m = self.cfg.radio
         spread = m.antenna_delay_spread_ticks
-        return (m.antenna_delay_ticks + self.rng.gauss(0, spread) if spread else float(m.antenna_delay_ticks),
-                m.antenna_delay_ticks + self.rng.gauss(0, spread) if spread else float(m.antenna_delay_ticks))
+        rng = self._hardware_rng
+        return (m.antenna_delay_ticks + rng.gauss(0, spread) if spread else float(m.antenna_delay_ticks),
+                m.antenna_delay_ticks + rng.gauss(0, spread) if spread else float(m.antenna_delay_ticks))
 
     def _power(self, arg: tuple[int, bool]) -> None:
         self.anchors[arg[0]].power(arg[1])

@@ -34,10 +34,6 @@ class RoundTripReport:
     def per_s(self) -> float:
         return self.round_trips / self.duration_s if self.duration_s > 0 else 0.0
 
-    @property
-    def meets_pose_rate(self) -> bool:
-        return self.per_s >= REQUIRED_ROUND_TRIPS_PER_S and self.p99_ms < 7.5 and self.timeouts == 0
-
     def summary(self) -> str:
         connect = f", connect {self.connect_time_s * 1e3:.0f} ms" if self.connect_time_s is not None else ""
         return (f"{self.uri}: {self.per_s:.0f} round trips/s ({self.round_trips} in {self.duration_s:.2f} s, "
@@ -80,7 +76,7 @@ def bench_udp_link(duration_s: float = 1.0, *, cache_dir: str | Path | None = No
     distances poll and an attitude poll in turn, as the pose loop does."""
     from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
     from uwbloc.link.cflib_link import CflibTransport
-    from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID, AppPoll, PollKind
+    from uwbloc.protocol import ADDR_TAG_BASE, PAN_ID, AppPoll, AppType, PollKind
 
     from .crtp_plugin import tag_engine_plugin
     from .crtp_server import CrtpUdpServer
@@ -91,8 +87,8 @@ def bench_udp_link(duration_s: float = 1.0, *, cache_dir: str | Path | None = No
     requests = [AppPoll(what=PollKind.DISTANCES).encode(), AppPoll(what=PollKind.ATTITUDE).encode()]
 
     def answers(req: bytes, reply: bytes) -> bool:
-        # DISTANCES (0x81) answers a distances poll, ATTITUDE (0x82) an attitude poll.
-        return bool(reply) and reply[0] == 0x80 + req[1]
+        want = AppType.DISTANCES if req[AppPoll.OFFSETS["what"]] == PollKind.DISTANCES else AppType.ATTITUDE
+        return bool(reply) and reply[0] == want
 
     with CrtpUdpServer(plugin.handler, plugin.log_vars, plugin.params, port=0) as server:
         with CflibTransport(server.uri, cache_dir=cache_dir) as t:

@@ -7,6 +7,7 @@
 #include "uwbloc/proto/proto_uwb.h"
 #include "uwbloc/proto/proto_app.h"
 #include "uwbloc/proto/proto_serial.h"
+#include "uwbloc/address.h"
 #include "uwbloc/radio.h"
 #include "uwbloc/twr.h"
 #include "uwbloc/dist_table.h"
@@ -16,5 +17,10 @@
 #include "uwbloc/anchor_engine.h"
 #include "uwbloc/base_bridge.h"
 #include "uwbloc/app_server.h"
+#include "uwbloc/tdoa_clock.h"
+#include "uwbloc/tdoa_table.h"
+#include "uwbloc/tdoa_anchor.h"
+#include "uwbloc/tdoa_tag.h"
+#include "uwbloc/tdoa_app.h"
 
 #endif

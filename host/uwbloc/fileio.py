@@ -1,11 +1,14 @@
-"""Writing files for the user without destroying anything.
+"""Writing files for the user without destroying anything: every output (an anchors file, a
+figure, a recording, `--json FILE`, '-' for stdout) goes through here.
 
 - `check_paths` refuses, before anything is written, an output that resolves (symlinks,
   relative paths, hard links) to an input or to another output, and any path inside a folder
   that an output fills (a recording).
-- `write_text_atomic` / `write_json_atomic` write to a temporary file beside the target and
-  rename it into place, so a crash or a full disk leaves the old file or the new one, never half
-  of one; a symlinked target keeps its link and gets the new content.
+- `atomic_path` / `write_bytes_atomic` / `write_text_atomic` / `write_json` write to a temporary
+  file beside the target and rename it into place (atomic within one directory on POSIX and
+  Windows), so a crash or a full disk leaves the old file or the new one, never half of one; a
+  symlinked target keeps its link and gets the new content; devices and pipes (/dev/null) are
+  written in place.
 - `prepare_recording_dir` lets a recording go only into a new or empty folder, or, with
   `force`, over an older recording, whose files are removed first (no stale file beside new ones).
 - `flush_periodically` flushes registered writers from a timer thread, so rows written before a
@@ -16,7 +19,8 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
+import secrets
+import sys
 import threading
 import time
 import weakref
@@ -28,7 +32,8 @@ STDOUT = "-"
 
 
 class OutputError(ValueError):
-    """An output cannot go where it was asked to; the message is one line naming both paths."""
+    """An output cannot go where it was asked to, or cannot be written; the message is one line
+    naming the path."""
 
 
 def _real(path: str | Path) -> Path:
@@ -42,6 +47,11 @@ def _same_file(a: Path, b: Path) -> bool:
         return os.path.samefile(a, b)  # hard links
     except OSError:
         return False
+
+
+def same_file(a: str | Path, b: str | Path) -> bool:
+    """Whether two paths name one file (an existing one, or the same path once resolved)."""
+    return _same_file(_real(a), _real(b))
 
 
 def _inside(path: Path, folder: Path) -> bool:
@@ -98,72 +108,65 @@ def _mode_for(target: Path) -> int:
         return 0o666 & ~umask
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """Write `data` to `path` through a temporary file and a rename (see the module doc)."""
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside `path` to write to; renamed onto `path` when the block ends without
+    an error, removed when it raises: a failed run leaves the old file as it was. An OSError of
+    the file system (a full disk) becomes an OutputError naming `path`."""
     if _is_special(Path(path)):
         try:
-            with open(path, "wb") as f:
-                f.write(data)
+            yield Path(path)
         except OSError as e:
+            if e.errno is None:
+                raise
             raise OutputError(f"cannot write {path}: {_reason(e)}") from None
         return
     target = _real(path)
     if target.is_dir():
         raise OutputError(f"cannot write {path}: it is a folder")
-    mode = _mode_for(target)
-    tmp = None
+    # The temporary name ends like the target's, for writers that choose a format by it.
+    tmp = target.parent / f".{target.stem}.{secrets.token_hex(4)}.tmp{target.suffix}"
     try:
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, mode)
-        os.replace(tmp, target)
-        tmp = None
+        open(tmp, "x").close()
     except OSError as e:
         raise OutputError(f"cannot write {path}: {_reason(e)}") from None
-    finally:
-        if tmp is not None:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-
-
-@contextlib.contextmanager
-def replaced_when_done(path: str | Path) -> Iterator[Path]:
-    """A temporary path beside `path` to write to; renamed onto `path` when the block ends without
-    an error, removed when it raises: a failed run leaves the old file as it was."""
-    if _is_special(Path(path)):
-        yield Path(path)
-        return
-    target = _real(path)
-    if target.is_dir():
-        raise OutputError(f"cannot write {path}: it is a folder")
-    try:
-        fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-        os.close(fd)
-    except OSError as e:
-        raise OutputError(f"cannot write {path}: {_reason(e)}") from None
-    tmp = Path(name)
     try:
         yield tmp
         os.chmod(tmp, _mode_for(target))
         os.replace(tmp, target)
     except OSError as e:
+        if e.errno is None:  # an error of the writer's own (it names its file), not the disk's
+            raise
         raise OutputError(f"cannot write {path}: {_reason(e)}") from None
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        tmp.unlink(missing_ok=True)
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> None:
+    """`data` into `path`, all or nothing (see atomic_path), on the disk before the rename."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        if not _is_special(tmp):  # a device or a pipe has nothing to sync
+            os.fsync(f.fileno())
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
+    """`text` (UTF-8) into `path`, all or nothing."""
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
-def write_json_atomic(path: str | Path, data: Any) -> None:
-    write_text_atomic(path, json.dumps(data, indent=2, default=float) + "\n")
+def write_json(path_or_dash: str | Path | None, obj: Any) -> None:
+    """`obj` as indented JSON into the file (atomically), or onto stdout for '-'; nothing for
+    None. Numbers numpy hands over (float32, int64 scalars) are written as plain floats."""
+    if path_or_dash is None:
+        return
+    text = json.dumps(obj, indent=2, default=float) + "\n"
+    if str(path_or_dash) == STDOUT:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    write_text_atomic(path_or_dash, text)
 
 
 def make_folder(path: str | Path, label: str) -> Path:
@@ -215,7 +218,7 @@ class Flushable(Protocol):
 
 
 _TICK_S = 0.25
-_registered: "weakref.WeakSet[Any]" = weakref.WeakSet()
+_registered: weakref.WeakSet[Any] = weakref.WeakSet()
 _lock = threading.Lock()
 _thread: threading.Thread | None = None
 
