@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from uwbloc.anchors import load_anchors
+from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
+from uwbloc.inputs import MAX_USD_LOG_BYTES
 from uwbloc.scenario import default_mapping
 
 from .conftest import one_line_error, uwbloc
@@ -94,3 +95,22 @@ def test_calibrate_has_an_overall_deadline_when_the_base_station_keeps_sending(c
                               "--timeout", "3", "--quiet")
     assert time.monotonic() - t0 < 10
     assert "3 s" in line and "--timeout" in line
+
+
+def test_a_tdoa_log_spanning_years_or_before_the_clock_is_refused(tmp_path: Path) -> None:
+    anchors = tmp_path / "a8.yaml"
+    save_anchors(anchors, AnchorSet.from_mapping({1: (0, 0, 0.2), 2: (6, 0, 2.8), 3: (6, 6, 0.2), 4: (0, 6, 2.8)}))
+    log = tmp_path / "tdoa.csv"
+    base = ("replay", "--anchors", str(anchors), "--tdoa", str(log), "--out", str(tmp_path / "e.csv"), "--no-plots")
+    log.write_text("t_ms,anchor_a,anchor_b,tdoa_m\n0,1,2,0.5\n1e10,1,2,0.5\n")
+    quick_one_line(*base, needle="span")
+    log.write_text("t_ms,anchor_a,anchor_b,tdoa_m\n-5,1,2,0.5\n10,1,2,0.5\n")
+    quick_one_line(*base, needle="t_ms -5 is outside")
+
+
+def test_a_usd_log_beyond_the_cap_is_refused_before_reading(tmp_path: Path) -> None:
+    log = tmp_path / "log00"
+    with log.open("wb") as f:  # sparse: nothing is written but the size
+        f.truncate(MAX_USD_LOG_BYTES + 1)
+    quick_one_line("import", "usd", str(log), "--out", str(tmp_path / "out"), within_s=10, needle="too large")
+    assert not (tmp_path / "out").exists()

@@ -11,13 +11,20 @@ still running after its deadline (SIGALRM), and any input file changed. Two sour
 - hypothesis (derandomized, so CI is reproducible) replacing numbers in valid files with
   extreme values: nan, inf, 1e308, huge integers, negative, empty, words.
 
+The commands that read logs of other kinds get the same treatment: `calibrate bias` (anchors,
+ranges and truth), `import usd` (a uSD-card event log made from the shared recording) and
+`replay --tdoa` (a short synthetic TDoA log with its truth).
+
 Simulated runs are kept short (--duration 0.3) so the whole fuzz stays within a minute or two.
 UWBLOC_FUZZ_LOG=FILE appends each case's exit code, command and last stderr line to FILE.
 """
 from __future__ import annotations
 
 import copy
+import csv
+import functools
 import hashlib
+import io
 import os
 import random
 import re
@@ -34,11 +41,16 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from uwbloc.anchors import save_anchors
+import numpy as np
+from uwbloc.anchors import AnchorSet, save_anchors
+from uwbloc.bench.synthetic import SimConfig, truth
 from uwbloc.cli.main import main
 from uwbloc.estimate.config import describe
 from uwbloc.inputs import load_yaml
 from uwbloc.scenario import default_mapping, default_text, load_scenario
+
+from ..estimate.tdoa_synth import TdoaSimConfig, measure, room8
+from ..importers.usd_encoder import log_from_recording
 
 DEADLINE_S = 60  # far beyond any case here (the slowest, plot, takes a few seconds)
 
@@ -73,6 +85,7 @@ class Case:
     argv: list[str]                          # "{in}/name" for inputs, "{out}/name" for outputs
     inputs: dict[str, bytes | None] = field(default_factory=dict)  # None: a folder of that name
     recording: bool = False                  # copy the shared recording to {in}/rec first
+    links: dict[str, str] = field(default_factory=dict)  # {in}/name -> a symlink to {in}/target
 
     def label(self) -> str:
         return " ".join(self.argv)[:200]
@@ -101,6 +114,8 @@ class Runner:
                 target.mkdir(exist_ok=True)
             else:
                 target.write_bytes(data)
+        for name, to in case.links.items():
+            (inp / name).symlink_to(inp / to)
         before = digest(inp)
         argv = [a.replace("{in}", str(inp)).replace("{out}", str(out)) for a in case.argv]
         self.capfd.readouterr()
@@ -152,15 +167,15 @@ def runner(tmp_path: Path, capfd: pytest.CaptureFixture[str], recording: Path) -
 
 # --- the valid inputs every case starts from
 
-def anchors_bytes() -> bytes:
+def anchors_bytes(anchors: AnchorSet) -> bytes:
     import tempfile
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "a.yaml"
-        save_anchors(p, load_scenario(None).anchors)
+        save_anchors(p, anchors)
         return p.read_bytes()
 
 
-ANCHORS = anchors_bytes()
+ANCHORS = anchors_bytes(load_scenario(None).anchors)
 SCENARIO = default_text().encode()
 CONFIG = b"host:\n  method: ekf\n  poll_period_ms: 15\n  ekf: {accel_noise: 2.0}\n"
 
@@ -322,7 +337,9 @@ def test_outputs_onto_inputs_everywhere(runner: Runner) -> None:
             runner.run(Case([*base, outs[0], "{out}/same", outs[1], "{out}/same"], dict(files), recording=True))
     # inputs that are symlinks to outputs-to-be, and outputs through symlinks to inputs
     runner.run(Case(["replay", "--anchors", "{in}/a.yaml", "--ranges", "{in}/rec/ranges.csv", "--out", "{in}/link",
-                     "--quiet", "--no-plots"], {"a.yaml": ANCHORS}, recording=True))
+                     "--quiet", "--no-plots"], {"a.yaml": ANCHORS}, recording=True, links={"link": "rec/ranges.csv"}))
+    runner.run(Case(["replay", "--anchors", "{in}/a.yaml", "--ranges", "{in}/link", "--out", "{in}/rec/ranges.csv",
+                     "--quiet", "--no-plots"], {"a.yaml": ANCHORS}, recording=True, links={"link": "rec/ranges.csv"}))
 
 
 # --- every number of the scenario and of the host settings at its extremes (a table), and
@@ -448,3 +465,126 @@ def test_extreme_cells_in_replay_logs(runner: Runner, row: int, column: int, val
                     {"r.csv": "\n".join(ranges).encode() + b"\n", "t.csv": "\n".join(truth).encode() + b"\n"},
                     recording=True))
 
+
+# --- calibrate bias, import usd, replay --tdoa
+
+def csv_bytes(header: tuple[str, ...], rows: object) -> bytes:
+    f = io.StringIO()
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)  # type: ignore[arg-type]
+    return f.getvalue().encode()
+
+
+def tdoa_files() -> dict[str, bytes | None]:
+    """A 2 s synthetic TDoA flight in the 8-anchor room, on a clock that does not start at 0."""
+    cfg = TdoaSimConfig(duration_s=2.0, seed=3)
+    m = measure(cfg, room8())
+    ts = np.arange(0.0, 2.0, 0.01)
+    path = truth(ts, SimConfig(omega=cfg.omega, height_m=cfg.height_m))
+    return {"a8.yaml": anchors_bytes(room8()),
+            "tdoa.csv": csv_bytes(("t_ms", "anchor_a", "anchor_b", "tdoa_m"),
+                                  ((f"{1234.5 + t * 1e3:.3f}", a, b, f"{z:.4f}") for t, a, b, z in
+                                   zip(m.t, m.a, m.b, m.tdoa_m))),
+            "tt.csv": csv_bytes(("t_ms", "x_m", "y_m", "z_m"),
+                                ((f"{1234.5 + t * 1e3:.3f}", *(f"{v:.5f}" for v in p)) for t, p in zip(ts, path)))}
+
+
+TDOA = tdoa_files()
+TDOA_REPLAY = ["replay", "--anchors", "{in}/a8.yaml", "--tdoa", "{in}/tdoa.csv", "--truth", "{in}/tt.csv",
+               "--out", "{out}/e.csv", "--quiet", "--no-plots"]
+# --until-s 1.5: a fit the 2 s recording supports (the default split leaves too little for some anchors)
+BIAS = ["calibrate", "bias", "--anchors", "{in}/a.yaml", "--ranges", "{in}/r.csv", "--truth", "{in}/t.csv",
+        "--until-s", "1.5", "--min-readings", "5"]
+IMPORT = ["import", "usd", "{in}/log00", "--out", "{out}/imp"]
+
+
+def bias_inputs(recording: Path) -> dict[str, bytes | None]:
+    return {"a.yaml": recording_file(recording, "anchors.yaml"), "r.csv": recording_file(recording, "ranges.csv"),
+            "t.csv": recording_file(recording, "truth.csv")}
+
+
+@functools.lru_cache(maxsize=1)
+def usd_log(recording: Path) -> bytes:
+    """The shared recording as the Crazyflie's uSD card would log it (estDistance, estPose)."""
+    return log_from_recording(recording)
+
+
+def test_damaged_inputs_of_calibrate_bias(runner: Runner, recording: Path) -> None:
+    valid = bias_inputs(recording)
+    runner.run(Case([*BIAS, "--out", "{out}/cal.yaml", "--json", "{out}/b.json", "--plot", "{out}/b.png"], dict(valid)))
+    for name in ("a.yaml", "r.csv", "t.csv"):
+        # the anchors file's reader is the one every command shares (fuzzed above): its main kinds only
+        kinds = DAMAGE if name != "a.yaml" else ("empty", "binary", "latin1", "alias_bomb", "wrong_type")
+        for damage in kinds:
+            runner.run(Case([*BIAS, "--out", "{out}/cal.yaml"], {**valid, name: damaged(valid[name] or b"", damage)}))
+        runner.run(Case(BIAS, {**valid, name: None}))                               # a folder
+        runner.run(Case(BIAS, {k: v for k, v in valid.items() if k != name}))       # missing
+
+
+def test_damaged_uwbloc_import_usd_logs(runner: Runner, recording: Path) -> None:
+    log = usd_log(recording)
+    rng = random.Random(13)
+    for damage in ("empty", "binary", "nul", "cut", "doubled", "long_line", "quote"):
+        runner.run(Case(IMPORT, {"log00": damaged(log, damage)}))
+    for _ in range(12):  # cut anywhere, bits flipped anywhere (the header included)
+        data = bytearray(log[:rng.randrange(len(log) + 1)])
+        for _ in range(rng.randrange(4)):
+            if data:
+                data[rng.randrange(min(len(data), 400) if rng.random() < 0.5 else len(data))] ^= 1 << rng.randrange(8)
+        runner.run(Case(IMPORT, {"log00": bytes(data)}))
+    runner.run(Case(IMPORT, {"log00": None}))
+    runner.run(Case(IMPORT, {}))
+    # the folder given as --out is a file, a recording, or holds the log itself
+    runner.run(Case(["import", "usd", "{in}/log00", "--out", "{in}/log00"], {"log00": log}))
+    runner.run(Case(["import", "usd", "{in}/log00", "--out", "{in}/rec"], {"log00": log}, recording=True))
+    runner.run(Case(["import", "usd", "{in}/f/ranges.csv", "--out", "{in}/f"], {"f/ranges.csv": log}))
+
+
+def test_damaged_tdoa_replays(runner: Runner) -> None:
+    for name in ("tdoa.csv", "tt.csv", "a8.yaml"):
+        for damage in DAMAGE:
+            runner.run(Case(TDOA_REPLAY, {**TDOA, name: damaged(TDOA[name] or b"", damage)}))
+        runner.run(Case(TDOA_REPLAY, {**TDOA, name: None}))
+        runner.run(Case(TDOA_REPLAY, {k: v for k, v in TDOA.items() if k != name}))
+
+
+def test_absurd_arguments_of_bias_and_tdoa(runner: Runner, recording: Path) -> None:
+    for value in ABSURD:
+        runner.run(Case([*BIAS[:-4], "--until-s", value, "--min-readings", "5"], bias_inputs(recording)))
+        runner.run(Case([*BIAS[:-2], "--min-readings", value], bias_inputs(recording)))
+        runner.run(Case([*TDOA_REPLAY, "--start", value, "3", "1"], dict(TDOA)))
+    for extra in (["--start", "1", "2"], ["--ranges", "{in}/tdoa.csv"], ["--start", "1e308", "-1e308", "1e308"]):
+        runner.run(Case([*TDOA_REPLAY, *extra], dict(TDOA)))
+    runner.run(Case([*BIAS, "--plot", "{out}/p.gif"], bias_inputs(recording)))
+    runner.run(Case([*BIAS, "--out", "{out}/no/such/dir/a.yaml"], bias_inputs(recording)))
+
+
+def test_outputs_onto_inputs_of_bias_import_and_tdoa(runner: Runner, recording: Path) -> None:
+    for opt in ("--out", "--json", "--plot"):
+        for target in ("{in}/a.yaml", "{in}/r.csv", "{in}/t.csv"):
+            runner.run(Case([*BIAS, opt, target], bias_inputs(recording)))
+    runner.run(Case([*BIAS, "--out", "{out}/same.png", "--plot", "{out}/same.png"], bias_inputs(recording)))
+    for opt in ("--out", "--json"):
+        for target in ("{in}/a8.yaml", "{in}/tdoa.csv", "{in}/tt.csv"):
+            runner.run(Case([*TDOA_REPLAY, opt, target], dict(TDOA)))
+    runner.run(Case([*TDOA_REPLAY, "--json", "{out}/e.csv"], dict(TDOA)))
+    # an output reaching an input through a symlink
+    runner.run(Case(["replay", "--anchors", "{in}/a8.yaml", "--tdoa", "{in}/tdoa.csv", "--out", "{in}/link",
+                     "--quiet", "--no-plots"], dict(TDOA), links={"link": "tdoa.csv"}))
+    runner.run(Case(["import", "usd", "{in}/imp/ranges.csv", "--out", "{in}/imp"],
+                    {"log00": usd_log(recording), "imp": None}, links={"imp/ranges.csv": "log00"}))
+
+
+TDOA_ROWS = TDOA["tdoa.csv"].decode().splitlines() if TDOA["tdoa.csv"] else []
+
+
+@FUZZ
+@given(row=st.integers(1, 4000), column=st.integers(0, 3), value=st.sampled_from(CSV_EXTREMES))
+def test_extreme_cells_in_tdoa_logs(runner: Runner, row: int, column: int, value: str) -> None:
+    rows = list(TDOA_ROWS)
+    k = row % (len(rows) - 1) + 1
+    cells = rows[k].split(",")
+    cells[column] = value
+    rows[k] = ",".join(cells)
+    runner.run(Case(TDOA_REPLAY, {**TDOA, "tdoa.csv": "\n".join(rows).encode() + b"\n"}))

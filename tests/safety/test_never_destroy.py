@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import resource
+import shutil
 import signal
 import subprocess
 import sys
@@ -11,6 +12,10 @@ from pathlib import Path
 
 import pytest
 
+from uwbloc.anchors import AnchorFileError, AnchorSet, load_anchors, save_anchors
+from uwbloc.range_bias import AnchorBias, RangeBiasModel
+
+from ..importers.usd_encoder import log_from_recording
 from .conftest import in_process, one_line_error
 
 
@@ -129,3 +134,27 @@ def test_devices_are_written_in_place_never_replaced(capsys, anchors_file: Path,
     assert code == 0, err
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
     assert not [p for p in os.listdir("/dev") if p.startswith(".null.")]
+
+
+def test_import_usd_never_writes_into_a_recording(capsys, tmp_path: Path, recording: Path) -> None:  # type: ignore[no-untyped-def]
+    rec = tmp_path / "rec"
+    shutil.copytree(recording, rec)
+    log = tmp_path / "log00"
+    log.write_bytes(log_from_recording(rec))
+    before = {p.name: p.read_bytes() for p in rec.iterdir()}
+    one_line_error(capsys, "import", "usd", str(log), "--out", str(rec), needles=("holds a uwbloc recording",))
+    assert {p.name: p.read_bytes() for p in rec.iterdir()} == before
+
+
+def test_an_anchors_file_the_reader_would_refuse_is_never_written(tmp_path: Path) -> None:
+    """calibrate bias on a short session could fit a term no anchor has and write a file that
+    `load_anchors` then refused; the check now comes before the file is touched."""
+    rows = {1: (0.0, 0.0, 0.2), 2: (0.0, 6.0, 0.2), 3: (6.0, 0.0, 0.2), 4: (3.0, 3.0, 2.9)}
+    plain = AnchorSet.from_mapping(rows)
+    path = tmp_path / "a.yaml"
+    save_anchors(path, plain)
+    before = path.read_bytes()
+    wild = RangeBiasModel.from_terms({1: AnchorBias(sin_el_m=18.0, elevation_deg=(8.0, 10.0))}, rows)
+    with pytest.raises(AnchorFileError, match=r"\(not written\).*sin_el_m"):
+        save_anchors(path, AnchorSet(plain.ids, plain.positions, wild))
+    assert path.read_bytes() == before and load_anchors(path) == plain
