@@ -10,7 +10,8 @@ figure, a recording, `--json FILE`, '-' for stdout) goes through here.
   symlinked target keeps its link and gets the new content; devices and pipes (/dev/null) are
   written in place.
 - `prepare_recording_dir` lets a recording go only into a new or empty folder, or, with
-  `force`, over an older recording, whose files are removed first (no stale file beside new ones).
+  `force`, over an older recording, whose files are removed first (no stale file beside new
+  ones), its Crazyflies' folders included when it is an arena's.
 - `flush_periodically` flushes registered writers from a timer thread, so rows written before a
   silence reach the disk within a second even when no further row comes.
 """
@@ -68,7 +69,9 @@ def check_paths(inputs: Mapping[str, str | Path | None], outputs: Mapping[str, s
         return [(k, str(v), _real(v)) for k, v in m.items()
                 if v is not None and str(v) != STDOUT and not _is_special(Path(v))]
 
-    ins, outs, dirs = named(inputs), named(outputs), named(output_dirs)
+    # An input that does not exist holds nothing to lose (and may be a name, as a shipped scenario's).
+    ins = [(k, text, real) for k, text, real in named(inputs) if os.path.lexists(os.path.expanduser(text))]
+    outs, dirs = named(outputs), named(output_dirs)
     for label, text, real in outs + dirs:
         for in_label, in_text, in_real in ins:
             if _same_file(real, in_real):
@@ -184,9 +187,12 @@ def make_folder(path: str | Path, label: str) -> Path:
 # --- recording folders ------------------------------------------------------------------------
 
 def prepare_recording_dir(folder: str | Path, force: bool, recording_files: Iterable[str],
-                          is_recording: bool) -> None:
+                          is_recording: bool, inner: Mapping[str, bool] = {}) -> None:
     """Make `folder` ready for a new recording: a new or empty folder as it is; an older recording
-    (is_recording) only with `force`, its `recording_files` removed first; anything else refused."""
+    (is_recording) only with `force`, its `recording_files` removed first; anything else refused.
+    `inner`: the subfolders that are (or will be) recordings of their own (an arena's
+    Crazyflies, name -> whether it holds one): cleared the same way, emptied ones removed.
+    Everything is checked before anything is removed."""
     d = Path(folder)
     if d.exists() and not d.is_dir():
         raise OutputError(f"--out {folder}: is a file, not a folder")
@@ -202,13 +208,36 @@ def prepare_recording_dir(folder: str | Path, force: bool, recording_files: Iter
         raise OutputError(f"--out {folder}: the folder is not empty and holds no recording: choose a new folder")
     if not force:
         raise OutputError(f"--out {folder}: holds a recording already: --force replaces it, or choose a new folder")
-    for name in set(recording_files) & set(present):
+    files = set(recording_files)
+    subs: list[Path] = []
+    for name, sub_is_recording in inner.items():
+        sub = d / name
+        if sub.is_symlink() or (sub.exists() and not sub.is_dir()):
+            raise OutputError(f"--out {folder}: {name} is not a folder of its own (a link or a file), where the "
+                              f"recording of the Crazyflie {name} goes: choose a new folder")
+        if sub.is_dir():
+            try:
+                busy = any(sub.iterdir())
+            except OSError as e:
+                raise OutputError(f"--out {folder}: cannot look inside {name} ({_reason(e)})") from None
+            if busy and not sub_is_recording:
+                raise OutputError(f"--out {folder}: {name} holds files that are not a recording: choose a new folder")
+            subs.append(sub)
+    for target in (d, *subs):
+        _remove_recording_files(target, files, folder)
+    for sub in subs:
+        with contextlib.suppress(OSError):  # a folder with files of the user's own stays
+            sub.rmdir()
+
+
+def _remove_recording_files(d: Path, names: set[str], folder: str | Path) -> None:
+    for name in sorted(names & {p.name for p in d.iterdir()}):
         p = d / name
         try:
             if p.is_file() or p.is_symlink():
                 p.unlink()
         except OSError as e:
-            raise OutputError(f"--out {folder}: cannot remove the old {name} ({_reason(e)})") from None
+            raise OutputError(f"--out {folder}: cannot remove the old {p.relative_to(folder)} ({_reason(e)})") from None
 
 
 # --- flushing on a timer ----------------------------------------------------------------------

@@ -3,7 +3,7 @@
     settings = load_host_config("host.yaml")      # a file with one key, `host:`
     settings = parse_host(mapping, "host")         # the section itself (a scenario's)
 
-Polling, attitude and the deck's eq. 5.2 settings are read here (`HostKeys`), every other key
+Polling, attitude, the deck's eq. 5.2 settings and its TWR time slot are read here (`HostKeys`), every other key
 is the localizer's (`LocalizerConfig`); `describe_host()` documents them all. Problems raise
 `ConfigError` naming the full key path. The simulator's scenario files reuse this parser for
 their `host:` section; this module never imports the simulator, so `uwbloc run` on real
@@ -23,6 +23,7 @@ from uwbloc.limits import MAX_POLL_PERIOD_MS, MAX_REQUEST_TIMEOUT_MS, MIN_POLL_P
 from uwbloc.pipeline.attitude import AttitudeSettings
 from uwbloc.pipeline.poller import PollSettings
 from uwbloc.pipeline.runner import HostSettings
+from uwbloc.pipeline.slots import check_slots
 
 __all__ = ["HostKeys", "HostSettings", "describe_host", "load_host_config", "parse_host", "read_host_section"]
 
@@ -47,6 +48,10 @@ class HostKeys:
         None, "eq. 5.2 on the deck: delta-d (mm) sent at start, 0 = off; null keeps the deck's", _u16)
     onboard_rho_permille: int | None = opt(
         None, "eq. 5.2 on the deck: rho (1/1000) sent at start; null keeps the deck's", _permille)
+    slots: int | None = opt(None, "TWR time slots of the room, sent to the deck (docs/multi-tag.md); 0 = none; "
+                                  "null keeps the deck's (none, or the room's it joined)")
+    slot: int | None = opt(None, "this Crazyflie's slot, below `slots`; null: its radio address's last byte modulo "
+                                 "`slots`")
     attitude: AttitudeSettings = sub(AttitudeSettings, "attitude corrections")
 
 
@@ -61,10 +66,12 @@ def parse_host(mapping: Any, where: str = "host") -> HostSettings:
         raise ConfigError(f"{where}: expected a mapping, got {type(mapping).__name__}")
     d = dict(mapping)
     own: HostKeys = parse_dataclass(HostKeys, {k: d.pop(k) for k in _OWN if k in d}, where)
+    slot_count, slot = check_slots(own.slots, own.slot, f"{where}.")
     localizer = LocalizerConfig.from_mapping(d, where)
     return HostSettings(poll=PollSettings(own.poll_period_ms * 1e-3, own.request_timeout_ms * 1e-3),
                         attitude=own.attitude, localizer=localizer,
-                        onboard_threshold_mm=own.onboard_threshold_mm, onboard_rho_permille=own.onboard_rho_permille)
+                        onboard_threshold_mm=own.onboard_threshold_mm, onboard_rho_permille=own.onboard_rho_permille,
+                        slot_count=slot_count, slot=slot)
 
 
 def describe_host() -> str:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 #: A simulated flight (`sim --duration`, a scenario's duration_s): a day of simulated time.
 MAX_SIM_S = 86_400.0
+#: Crazyflies in one simulated arena (a scenario's `tags:`): a classroom in every slot of a room, twice.
+MAX_SIM_TAGS = 32
 #: The host daemon (`run --duration`, `sim --serve-udp --duration`): a week.
 MAX_RUN_S = 7 * 86_400.0
 #: Simulated seconds per benchmark (`bench --seconds`).

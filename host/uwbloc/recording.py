@@ -2,17 +2,21 @@
 loses at most the last second (a timer flushes every file within a second of its last row).
 docs/recording.md documents every file and column.
 
-Writing: `Recorder` (a folder) and `CsvSink` (one file). Reading, for `uwbloc replay`, `plot`
-and `tune`: `read_rows` (one CSV with its header checked), `read_table` (a recording file as
-arrays), `load_ranges` (a tag's ranging log), `load_tdoa` (a listening tag's TDoA log),
-`load_truth` (a truth track), `read_meta` (meta.json and anchors.yaml of a folder). A bad file
+Writing: `Recorder` (a folder), `CsvSink` (one file, row by row) and `write_csv` (one file at
+once, atomically). Reading, for `uwbloc replay`, `plot` and `tune`: `read_rows` (one CSV with
+its header checked), `read_table` (a recording file as arrays), `load_ranges` (a tag's ranging
+log), `load_tdoa` (a listening tag's TDoA log), `load_truth` (a truth track), `read_meta`
+(meta.json and anchors.yaml of a folder), `arena_tags` (the Crazyflies' folders of an arena's
+recording). A bad file
 ends in `InputError` naming the file, line and column; a log whose clock or span no flight has
 is refused (uwbloc.limits), so no file can make a replay run for days.
 """
 from __future__ import annotations
 
 import csv
+import io
 import math
+import re
 import threading
 import time
 from dataclasses import dataclass
@@ -22,7 +26,7 @@ from typing import IO, Any
 import numpy as np
 
 from uwbloc.anchors import AnchorSet, load_anchors
-from uwbloc.fileio import OutputError, flush_periodically, stop_flushing, write_json
+from uwbloc.fileio import OutputError, flush_periodically, stop_flushing, write_json, write_text_atomic
 from uwbloc.inputs import InputFileError, csv_rows, ends_cut, load_json
 from uwbloc.limits import MAX_LOG_SPAN_S, MAX_LOG_T_MS
 from uwbloc.truth import TruthTrack
@@ -44,19 +48,46 @@ COLUMNS: dict[str, tuple[str, ...]] = {
 }
 
 
+#: Files of a simulated arena as a whole, beside its Crazyflies' recordings (docs/recording.md).
+ARENA_COLUMNS: dict[str, tuple[str, ...]] = {
+    "airtime.csv": ("t_ms", "busy_share"),
+}
+
+#: The name of a Crazyflie in an arena, its recording's folder: no path, no dot (never one of
+#: the arena's own files), at most 32 characters.
+TAG_FOLDER = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,31}$")
+
 #: The files of a recording that replay, plot and tune read (inputs: never to be overwritten).
 RECORDING_READS = ("meta.json", "anchors.yaml", "ranges.csv", "truth.csv", "estimates.csv", "poses.csv",
                    "attitude.csv", "distances.csv", "filtered.csv", "metrics.json")
 
 
-def is_recording(folder: str | Path) -> bool:
-    """The folder holds a uwbloc recording: its meta.json says so."""
+def _meta_of(folder: str | Path) -> dict[str, Any] | None:
     meta = Path(folder) / "meta.json"
     try:
         data = load_json(meta, "meta.json") if meta.is_file() else None
     except InputFileError:
-        return False
-    return isinstance(data, dict) and data.get("format") == FORMAT
+        return None
+    return data if isinstance(data, dict) and data.get("format") == FORMAT else None
+
+
+def is_recording(folder: str | Path) -> bool:
+    """The folder holds a uwbloc recording (of one Crazyflie or of an arena): its meta.json says so."""
+    return _meta_of(folder) is not None
+
+
+def arena_tags(folder: str | Path) -> list[str] | None:
+    """The Crazyflies' folder names when `folder` holds the recording of an arena of several,
+    else None; InputError when its meta.json lists them wrongly."""
+    meta = _meta_of(folder)
+    tags = meta.get("tags") if meta is not None else None
+    if tags is None:
+        return None
+    names = [t.get("name") for t in tags if isinstance(t, dict)] if isinstance(tags, list) else []
+    folders = [n for n in names if isinstance(n, str) and TAG_FOLDER.match(n)]
+    if not folders or len(folders) != len(tags) or len(set(folders)) != len(folders):
+        raise InputError(f"{Path(folder) / 'meta.json'}: `tags` does not name the Crazyflies' folders")
+    return folders
 
 
 class RecordingError(OSError):
@@ -158,6 +189,15 @@ class Recorder:
         self.closed = True
 
 
+def write_csv(path: str | Path, columns: tuple[str, ...], rows: list[tuple[Any, ...]]) -> None:
+    """A whole CSV at once, written atomically (a table made when a run ends)."""
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(columns)
+    writer.writerows(rows)
+    write_text_atomic(path, text.getvalue())
+
+
 # --- reading ---------------------------------------------------------------------------------
 
 #: Columns that hold words, not numbers.
@@ -252,9 +292,9 @@ class Table:
 
 
 def read_table(path: str | Path, name: str) -> Table:
-    """A recording CSV with the columns of COLUMNS[name]; empty cells are NaN."""
+    """A recording CSV with the columns of COLUMNS[name] (or ARENA_COLUMNS[name]); empty cells are NaN."""
     path = Path(path)
-    header = COLUMNS[name]
+    header = COLUMNS.get(name) or ARENA_COLUMNS[name]
     _, rows = read_rows(path, header)
     n = len(header)  # (a row cut by a crash is already dropped by read_rows)
     data: dict[str, list[Any]] = {c: [] for c in header}
@@ -377,6 +417,10 @@ def read_meta(folder: str | Path) -> tuple[Path, dict[str, Any], AnchorSet]:
         raise InputError(str(e)) from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise InputError(f"{meta_path}: not a uwbloc recording (format is not {FORMAT!r})")
+    tags = meta.get("tags")
+    if isinstance(tags, list) and tags:  # an arena of several Crazyflies (docs/recording.md)
+        names = ", ".join(str(t.get("name")) for t in tags if isinstance(t, dict))
+        raise InputError(f"{d}: the recording of several Crazyflies; each has its own folder ({names})")
     anchors_path = d / "anchors.yaml"
     if not anchors_path.is_file():
         raise InputError(f"{anchors_path}: missing (the anchors the host used)")

@@ -1,12 +1,18 @@
-"""One simulated flight, start to score: the arena, the host pipeline on the simulated link,
-the recording, and the metrics (what `uwbloc sim` runs).
+"""One simulated flight, start to score: the arena, a host pipeline per Crazyflie on its own
+simulated link, the recording, and the metrics (what `uwbloc sim` runs).
 
     session = SimSession(load_scenario(None), out="rec/")
     session.pipeline.on_event(print)               # the HostPipeline's observers, as on hardware
     metrics = session.run(progress=lambda done_s, total_s: ...)
-"""
+
+A scenario without `tags:` flies one Crazyflie, recorded and scored as always. With `tags:`
+every Crazyflie has its own `HostPipeline` (`session.runs[i].pipeline`), polled on its own
+schedule (the hosts' polls spread over one period); the recording gets a folder per Crazyflie
+and the metrics a `tags` object keyed by name, beside what the arena measures for all of them
+(collisions, airtime use)."""
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -15,66 +21,66 @@ from typing import Any
 from uwbloc.anchors import AnchorSet, save_anchors
 from uwbloc.bounded import DEFAULT_CAPACITY
 from uwbloc.configfile import ConfigError
-from uwbloc.pipeline.runner import HostPipeline
+from uwbloc.estimate.types import FRESH
+from uwbloc.fileio import write_json
+from uwbloc.pipeline.runner import HostPipeline, HostSettings, PollResult
 from uwbloc.protocol import PROTO_VERSION, STATS_PER_PAGE
-from uwbloc.recording import Recorder
-from uwbloc.report import RunRecord, pipeline_metrics, table
+from uwbloc.recording import ARENA_COLUMNS, FORMAT, VERSION, Recorder, write_csv
+from uwbloc.report import RunRecord, pipeline_metrics, slot_metrics, table, tags_table
 from uwbloc.scenario import Scenario
-from uwbloc.sim.arena import Arena, Ranging
+from uwbloc.sim.airtime import Airtime, AirtimeMeter
+from uwbloc.sim.arena import Arena, Ranging, SimCrazyflie
 from uwbloc.sim.link import SimTransport
 from uwbloc.sim.ranging_errors import RangingErrors
 from uwbloc.truth import TruthCache
 
 
-class SimSession:
-    def __init__(self, scenario: Scenario, out: str | Path | None = None,
-                 host_anchors: AnchorSet | None = None) -> None:
-        """host_anchors: the anchor positions the host believes (default: the true ones)."""
-        self.scenario = scenario
-        self.host_anchors = host_anchors if host_anchors is not None else scenario.anchors
-        if set(self.host_anchors.ids) != set(scenario.anchors.ids):
-            raise ConfigError(f"the anchors file has anchors {sorted(self.host_anchors.ids)}, "
-                              f"the arena {sorted(scenario.anchors.ids)}")
-        self.arena = Arena(scenario.arena)
-        self.transport = SimTransport(self.arena, scenario.link, seed=scenario.arena.seed + 1)
+class TagRun:
+    """One Crazyflie's host side: its link, its pipeline, what it scored and recorded."""
+
+    def __init__(self, session: SimSession, cf: SimCrazyflie, settings: HostSettings, seed: int,
+                 out: Path | None) -> None:
+        self.session, self.cf, self.name = session, cf, cf.name
+        self.transport = SimTransport(session.arena, session.scenario.link, seed=seed, crazyflie=cf)
         self.recorder = None
         if out is not None:
-            self.recorder = Recorder(out, {"source": "sim", "scenario": scenario.mapping,
-                                           "proto_version": PROTO_VERSION})
-            save_anchors(Path(out) / "anchors.yaml", self.host_anchors)
-        self.ranging_errors = RangingErrors(scenario.anchors, self.arena.crazyflie.trajectory.position_tuple)
-        self.arena.crazyflie.keep_rangings = False  # summed as they come: constant memory
-        self.arena.crazyflie.on_ranging = self._on_ranging
-        self.pipeline = HostPipeline(self.transport, self.host_anchors, scenario.host, self.recorder)
-        self.truth = TruthCache(self.arena.crazyflie.truth)
+            spec = cf.spec
+            tag = {"name": spec.name, "address": f"{spec.radio_address:010X}", "start_s": spec.start_s}
+            meta = {"source": "sim", "scenario": session.scenario.mapping, "proto_version": PROTO_VERSION}
+            self.recorder = Recorder(out, meta | ({"tag": tag} if session.scenario.multi else {}))
+            save_anchors(out / "anchors.yaml", session.host_anchors)
+        self.ranging_errors = RangingErrors(session.scenario.anchors, cf.trajectory.position_tuple)
+        cf.keep_rangings = False  # summed as they come: constant memory
+        cf.on_ranging = self._on_ranging
+        self.pipeline = HostPipeline(self.transport, session.host_anchors, settings, self.recorder)
+        self.pipeline.on_batch(self._count_fresh)
+        self.truth = TruthCache(cf.truth)
         self.record = RunRecord(capacity=DEFAULT_CAPACITY)
-        self.wall_s = 0.0
+        self.started = False
+        self.fresh_poses = 0
 
     def _on_ranging(self, r: Ranging) -> None:
         self.ranging_errors.add(r)
         if self.recorder is not None:
             self.recorder.row("ranges.csv", (f"{r.t * 1e3:.3f}", r.anchor_id, f"{r.distance_mm / 1000:.3f}"))
 
-    def run(self, progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
-        """Fly the scenario; progress(simulated seconds done, seconds in all) after each pose."""
-        sc = self.scenario
-        wall0 = time.perf_counter()
-        try:
-            for pose in self.pipeline.run(sc.duration_s):
-                (pos, att) = self.truth.at(pose.t)
-                self.record.add(pose.t, pose.position, pose.status, pos)
-                if self.recorder is not None:
-                    self.recorder.row("truth.csv", (f"{pose.t * 1e3:.3f}", *(f"{x:.5f}" for x in pos),
-                                                    *(f"{x:.4f}" for x in att)))
-                if progress is not None:
-                    progress(pose.t, sc.duration_s)
-            self.wall_s = time.perf_counter() - wall0
-            metrics = self.metrics()
-        finally:
-            self.pipeline.close()
+    def _count_fresh(self, result: PollResult) -> None:
+        # A pose from a poll that brought at least one new reading (the others are predictions).
+        if result.pose is not None and bool((result.batch.flags & FRESH).any()):
+            self.fresh_poses += 1
+
+    def step(self) -> float | None:
+        """One poll and its pose; the pose's time, or None when there was none."""
+        self.pipeline.poller.wait_next()
+        pose = self.pipeline.step()
+        if pose is None:
+            return None
+        pos, att = self.truth.at(pose.t)
+        self.record.add(pose.t, pose.position, pose.status, pos)
         if self.recorder is not None:
-            self.recorder.write_json("metrics.json", metrics)
-        return metrics
+            self.recorder.row("truth.csv", (f"{pose.t * 1e3:.3f}", *(f"{x:.5f}" for x in pos),
+                                            *(f"{x:.4f}" for x in att)))
+        return pose.t
 
     def anchor_stats(self) -> dict[str, Any]:
         """Per anchor: the deck's counters, and the error of its readings against truth."""
@@ -98,14 +104,160 @@ class SimSession:
         return out
 
     def metrics(self) -> dict[str, Any]:
-        sc = self.scenario
-        m: dict[str, Any] = {"source": sc.source, "duration_s": sc.duration_s, "seed": sc.arena.seed}
-        m.update(pipeline_metrics(self.pipeline, self.record, sc.anchors, sc.arena.radio.range_noise_m or 1e-3))
+        sc = self.session.scenario
+        m = pipeline_metrics(self.pipeline, self.record, sc.anchors, sc.arena.radio.range_noise_m or 1e-3)
+        m["slots"] = slot_metrics(self.pipeline.poller.slot_count, self.pipeline.poller.slot)
+        t = self.record.t
+        span = t[-1] - t[0] if len(t) > 1 else 0.0
+        # Poses from a poll that brought at least one new reading (the others are predictions).
+        m["fresh_update_rate_hz"] = (self.fresh_poses - 1) / span if span > 0 and self.fresh_poses > 1 else 0.0
         m["anchors"] = self.anchor_stats()
-        m["sim_speed_x"] = sc.duration_s / self.wall_s if self.wall_s > 0 else None
-        m["frames"] = {"on_air": self.arena.medium.frames_on_air, "collisions": self.arena.medium.collisions}
+        m["rangings"] = self.ranging_errors.rangings
+        m["good_rangings"] = self.ranging_errors.good_rangings
         return m
 
+
+class SimSession:
+    def __init__(self, scenario: Scenario, out: str | Path | None = None,
+                 host_anchors: AnchorSet | None = None) -> None:
+        """host_anchors: the anchor positions the host believes (default: the true ones)."""
+        self.scenario = scenario
+        self.host_anchors = host_anchors if host_anchors is not None else scenario.anchors
+        if set(self.host_anchors.ids) != set(scenario.anchors.ids):
+            raise ConfigError(f"the anchors file has anchors {sorted(self.host_anchors.ids)}, "
+                              f"the arena {sorted(scenario.anchors.ids)}")
+        self.out = Path(out) if out is not None else None
+        self.arena = Arena(scenario.arena)
+        self.arena.medium.airtime = AirtimeMeter()
+        seed = scenario.arena.seed + 1
+        self.runs = [TagRun(self, cf, scenario.host_for(cf.spec), seed + i,
+                            None if self.out is None else self.out / cf.name if scenario.multi else self.out)
+                     for i, cf in enumerate(self.arena.crazyflies)]
+        if self.out is not None and scenario.multi:
+            self._write_meta()
+        self.wall_s = 0.0
+        self.t_end = scenario.duration_s  # when the flight ends (set as it starts)
+        self._collisions = 0
+        self._air = Airtime((), 0.0, 0)  # the flight's (set as it ends)
+
+    # The single Crazyflie's (or the first one's) host side.
+    @property
+    def pipeline(self) -> HostPipeline:
+        return self.runs[0].pipeline
+
+    @property
+    def record(self) -> RunRecord:
+        return self.runs[0].record
+
+    def _write_meta(self) -> None:
+        assert self.out is not None
+        tags = [{"name": r.name, "address": f"{r.cf.spec.radio_address:010X}", "start_s": r.cf.spec.start_s}
+                for r in self.runs]
+        meta = {"format": FORMAT, "version": VERSION, "source": "sim", "scenario": self.scenario.mapping,
+                "proto_version": PROTO_VERSION, "tags": tags}
+        write_json(self.out / "meta.json", meta)
+
+    def _start_times(self) -> list[float]:
+        """Each host starts when its Crazyflie is on; their polls spread over one period."""
+        n = len(self.runs)
+        return [r.cf.spec.start_s + i * r.pipeline.poller.settings.period_s / n for i, r in enumerate(self.runs)]
+
+    def run(self, progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
+        """Fly the scenario; progress(simulated seconds done, seconds in all) after each pose."""
+        sc = self.scenario
+        wall0 = time.perf_counter()
+        starts = self._start_times()
+        meter = self.arena.medium.airtime
+        assert meter is not None
+        t_end: float | None = None
+        try:
+            while t_end is None or self.arena.now < t_end:
+                # The earliest of every host's next step: starting, or its next poll.
+                i = min(range(len(self.runs)), key=lambda k: self.runs[k].pipeline.poller.next_due()
+                        if self.runs[k].started else starts[k])
+                run = self.runs[i]
+                if not run.started:
+                    if t_end is not None and starts[i] >= t_end:  # switched on too late to fly
+                        starts[i] = float("inf")  # (t_end is set: another host runs till then)
+                        continue
+                    self.arena.run_until(starts[i])
+                    run.pipeline.start()
+                    run.started = True
+                    if t_end is None:
+                        t_end = self.t_end = self.arena.now + sc.duration_s
+                        meter.until = t_end
+                    continue
+                t = run.step()
+                if t is not None and progress is not None:
+                    progress(t, sc.duration_s)
+            self.wall_s = time.perf_counter() - wall0
+            # the flight's, not the stats polls' after it
+            self._collisions = self.arena.medium.collisions
+            self._air = meter.result(min(self.t_end, self.arena.now))
+            self.arena.medium.airtime = None
+            metrics = self.metrics()
+        finally:
+            for r in self.runs:
+                r.pipeline.close()
+        self._write_results(metrics)
+        return metrics
+
+    def arena_metrics(self) -> dict[str, Any]:
+        sc, air = self.scenario, self._air
+        return {
+            "sim_speed_x": sc.duration_s / self.wall_s if self.wall_s > 0 else None,
+            "frames": {"on_air": air.frames, "collisions": self._collisions},
+            "airtime": air.to_dict(),
+            "out_of_slot": sum(e.counters["out_of_slot"] for e in self.arena.anchor_engines.values()),
+        }
+
+    def metrics(self) -> dict[str, Any]:
+        sc = self.scenario
+        m: dict[str, Any] = {"source": sc.source, "duration_s": sc.duration_s, "seed": sc.arena.seed}
+        if sc.multi:
+            m["tags"] = {r.name: r.metrics() for r in self.runs}
+        else:
+            m.update(self.runs[0].metrics())
+        m.update(self.arena_metrics())
+        return m
+
+    def _write_results(self, metrics: dict[str, Any]) -> None:
+        if self.out is None:
+            return
+        if self.scenario.multi:
+            for r in self.runs:
+                assert r.recorder is not None
+                r.recorder.write_json("metrics.json", metrics["tags"][r.name] | {"source": self.scenario.source})
+            write_json(self.out / "metrics.json", metrics)
+        else:
+            recorder = self.runs[0].recorder
+            assert recorder is not None
+            recorder.write_json("metrics.json", metrics)
+        rows = [(f"{k * 1000:.3f}", f"{share:.5f}") for k, share in enumerate(metrics["airtime"]["per_second"])]
+        write_csv(self.out / "airtime.csv", ARENA_COLUMNS["airtime.csv"], rows)
+
     def summary(self, metrics: dict[str, Any]) -> str:
-        return table(metrics, f"uwbloc sim: {self.scenario.source}, {self.scenario.duration_s:.1f} s simulated "
-                              f"in {self.wall_s:.1f} s")
+        title = f"uwbloc sim: {self.scenario.source}, {self.scenario.duration_s:.1f} s simulated in {self.wall_s:.1f} s"
+        if self.scenario.multi:
+            return tags_table(metrics, title)
+        return table(metrics, title)
+
+
+def fly_alone(scenario: Scenario, name: str) -> dict[str, Any]:
+    """The metrics of one of the scenario's Crazyflies flown with the room to itself and no
+    slots (as one Crazyflie flies today): the reference its accuracy among the others is judged
+    against (docs/multi-tag.md)."""
+    spec = next(t for t in scenario.arena.tags if t.name == name)
+    alone = dataclasses.replace(scenario, arena=dataclasses.replace(scenario.arena, tags=(spec,)),
+                                host=dataclasses.replace(scenario.host, slot_count=0, slot=None), slots={})
+    return dict(SimSession(alone).run()["tags"][name])
+
+
+def compare_alone(scenario: Scenario, metrics: dict[str, Any]) -> None:
+    """Adds to each Crazyflie of `metrics["tags"]` its accuracy alone and the ratio to it."""
+    for name, m in metrics["tags"].items():
+        ref = fly_alone(scenario, name)
+        m["alone"] = {k: ref.get(k) for k in ("rmse_m", "p95_m", "crlb_rmse_m", "update_rate_hz",
+                                               "fresh_update_rate_hz", "good_rangings")}
+        rmse, alone = (m.get("rmse_m") or {}).get("3d"), (ref.get("rmse_m") or {}).get("3d")
+        m["rmse_vs_alone"] = rmse / alone if rmse is not None and alone else None

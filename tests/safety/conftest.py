@@ -1,16 +1,20 @@
 """Shared inputs for the data-safety tests: an anchors file, the default scenario as a file, a
-short simulated recording, and a runner for the command line in-process and in a subprocess."""
+short simulated recording, an arena's recording of two Crazyflies, and a runner for the command
+line in-process and in a subprocess."""
 from __future__ import annotations
 
+import copy
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
+import yaml
 
 from uwbloc.anchors import save_anchors
 from uwbloc.cli.main import main
-from uwbloc.scenario import default_text, load_scenario
+from uwbloc.scenario import default_mapping, default_text, load_scenario
 
 
 def uwbloc(*args: str, timeout: float = 60, **kw: object) -> subprocess.CompletedProcess[str]:
@@ -53,3 +57,22 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     d = tmp_path_factory.mktemp("rec") / "rec"
     assert main(["sim", "--duration", "2", "--out", str(d), "--quiet", "--no-plots"]) == 0
     return d
+
+
+def two_crazyflies(duration_s: float = 1.0) -> dict[str, Any]:
+    """The classroom's first two Crazyflies, in two slots, switched on 0.1 s apart."""
+    data = copy.deepcopy(default_mapping("classroom"))
+    data["duration_s"] = duration_s
+    data["tags"] = data["tags"][:2]
+    data["tags"][1]["start_s"] = 0.1
+    data["host"]["slots"] = 2
+    return data
+
+
+@pytest.fixture(scope="session")
+def arena_recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 1 s simulated arena of two Crazyflies (a folder each), made once (treat it as read-only)."""
+    d = tmp_path_factory.mktemp("arena")
+    (d / "two.yaml").write_text(yaml.safe_dump(two_crazyflies()))
+    assert main(["sim", "--scenario", str(d / "two.yaml"), "--out", str(d / "arena"), "--quiet", "--no-plots"]) == 0
+    return d / "arena"

@@ -13,7 +13,9 @@ still running after its deadline (SIGALRM), and any input file changed. Two sour
 
 The commands that read logs of other kinds get the same treatment: `calibrate bias` (anchors,
 ranges and truth), `import usd` (a uSD-card event log made from the shared recording) and
-`replay --tdoa` (a short synthetic TDoA log with its truth).
+`replay --tdoa` (a short synthetic TDoA log with its truth). Several Crazyflies too: the
+scenario's `tags:` (each number at its extremes, and a table of broken lists), `--slots`,
+`--slot` and `--alone`, and `plot` and `sim --out` on a damaged arena recording.
 
 Simulated runs are kept short (--duration 0.3) so the whole fuzz stays within a minute or two.
 UWBLOC_FUZZ_LOG=FILE appends each case's exit code, command and last stderr line to FILE.
@@ -25,6 +27,7 @@ import csv
 import functools
 import hashlib
 import io
+import json
 import os
 import random
 import re
@@ -51,6 +54,7 @@ from uwbloc.scenario import default_mapping, default_text, load_scenario
 
 from ..estimate.tdoa_synth import TdoaSimConfig, measure, room8
 from ..importers.usd_encoder import log_from_recording
+from .conftest import two_crazyflies
 
 DEADLINE_S = 60  # far beyond any case here (the slowest, plot, takes a few seconds)
 
@@ -85,6 +89,7 @@ class Case:
     argv: list[str]                          # "{in}/name" for inputs, "{out}/name" for outputs
     inputs: dict[str, bytes | None] = field(default_factory=dict)  # None: a folder of that name
     recording: bool = False                  # copy the shared recording to {in}/rec first
+    arena: str = ""                          # "{in}" or "{out}": copy the arena's recording to .../arena first
     links: dict[str, str] = field(default_factory=dict)  # {in}/name -> a symlink to {in}/target
 
     def label(self) -> str:
@@ -94,8 +99,8 @@ class Case:
 class Runner:
     """Runs cases in fresh folders; collects every failure with its case."""
 
-    def __init__(self, tmp: Path, capfd: pytest.CaptureFixture[str], recording: Path) -> None:
-        self.tmp, self.capfd, self.recording = tmp, capfd, recording
+    def __init__(self, tmp: Path, capfd: pytest.CaptureFixture[str], recording: Path, arena: Path) -> None:
+        self.tmp, self.capfd, self.recording, self.arena = tmp, capfd, recording, arena
         self.failures: list[str] = []
         self.cases = 0
 
@@ -107,6 +112,8 @@ class Runner:
         out.mkdir()
         if case.recording:
             shutil.copytree(self.recording, inp / "rec")
+        if case.arena:
+            shutil.copytree(self.arena, (inp if case.arena == "{in}" else out) / "arena")
         for name, data in case.inputs.items():
             target = inp / name
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -159,8 +166,9 @@ class Runner:
 
 
 @pytest.fixture()
-def runner(tmp_path: Path, capfd: pytest.CaptureFixture[str], recording: Path) -> Iterator[Runner]:
-    r = Runner(tmp_path, capfd, recording)
+def runner(tmp_path: Path, capfd: pytest.CaptureFixture[str], recording: Path,
+           arena_recording: Path) -> Iterator[Runner]:
+    r = Runner(tmp_path, capfd, recording, arena_recording)
     yield r
     r.check()
 
@@ -588,3 +596,102 @@ def test_extreme_cells_in_tdoa_logs(runner: Runner, row: int, column: int, value
     cells[column] = value
     rows[k] = ",".join(cells)
     runner.run(Case(TDOA_REPLAY, {**TDOA, "tdoa.csv": "\n".join(rows).encode() + b"\n"}))
+
+
+# --- several Crazyflies: the scenario's `tags:`, the slot options, an arena's recording
+
+ARENA_MAP = two_crazyflies(duration_s=0.3)
+TAG_LEAVES = [p for p in numeric_leaves(ARENA_MAP) if p[0] == "tags"]
+
+
+def arena_case(mapping: object, k: int, *extra: str) -> Case:
+    """A short flight of the two Crazyflies; every fourth through the daemon (it polls the first)."""
+    argv = (["run", "--uri", "sim://?fast", *SHORT, "--quiet", "--scenario", "{in}/s.yaml"] if k % 4 == 3 else
+            ["sim", "--quiet", "--scenario", "{in}/s.yaml", "--out", "{out}/rec", "--no-plots"])
+    return Case([*argv, *extra], {"s.yaml": yaml.safe_dump(mapping).encode()})
+
+
+def with_tag(**fields: object) -> object:
+    """The two Crazyflies and a third with these fields."""
+    return with_leaf(ARENA_MAP, ("tags",), [*ARENA_MAP["tags"], fields])
+
+
+def test_every_tags_number_at_its_extremes_and_broken_lists(runner: Runner) -> None:
+    for i, path in enumerate(TAG_LEAVES):
+        for j, value in enumerate(MORE_EXTREMES if path[-1] == "start_s" else EXTREMES):
+            runner.run(arena_case(with_leaf(ARENA_MAP, path, value), i + j))
+    cf1 = ARENA_MAP["tags"][0]
+    broken: list[object] = [
+        with_leaf(ARENA_MAP, ("tags",), value) for value in ([], {}, "cf1", [1], [None], [[]], 0)
+    ] + [
+        with_leaf(ARENA_MAP, ("tags",), [copy.deepcopy(cf1) for _ in range(40)]),  # more than an arena simulates
+        with_leaf(ARENA_MAP, ("tags",), [copy.deepcopy(cf1) | {"name": f"c{k}", "address": f"E7E7E7E7{k:02X}"}
+                                         for k in range(40)]),
+        with_tag(name="cf1", address="E7E7E7E709"), with_tag(name="CF1", address="E7E7E7E709"),   # names twice
+        with_tag(name="cf9", address=cf1["address"]), with_tag(name="cf9", address="0000000001"),  # one UWB address
+        *(with_tag(name=name, address="E7E7E7E709")
+          for name in ("", "../up", "a/b", ".", "..", "meta.json", "x" * 33, 5, None, True, [], "cf 9", "é")),
+        *(with_tag(name="cf9", address=address)
+          for address in ("E7E7", "E7E7E7E7E7E7", "G7E7E7E709", -1, 2 ** 40, 1e308, True, None, [], "")),
+        *(with_tag(name="cf9", address="E7E7E7E709", slot=slot) for slot in (-1, 2, 99, 2 ** 64, "x", 1.5, True)),
+        with_tag(name="cf9", address="E7E7E7E709", colour="red"),
+        with_tag(name="cf9", address="E7E7E7E709", trajectory="circle"),
+        with_tag(name="cf9", address="E7E7E7E709", trajectory={"kind": "waypoints", "points": [[1, 1, 1], [1, 1, 1]]}),
+        with_tag(name="cf9", address="E7E7E7E709", trajectory={"kind": "orbit"}),
+        with_leaf(with_tag(name="cf9", address="E7E7E7E709", slot=1), ("host",), {}),    # a slot without slots
+    ]
+    for k, mapping in enumerate(broken):
+        runner.run(arena_case(mapping, k))
+
+
+def test_absurd_slot_options(runner: Runner) -> None:
+    files = {"s.yaml": yaml.safe_dump(ARENA_MAP).encode()}
+    arena = ["sim", "--quiet", "--scenario", "{in}/s.yaml", "--no-plots"]
+    daemon = ["run", "--uri", "sim://?fast", *SHORT, "--quiet"]
+    for value in ABSURD:
+        runner.run(Case([*arena, "--slots", value], dict(files)))
+        runner.run(Case([*daemon, "--slots", value]))
+        runner.run(Case([*daemon, "--slots", "4", "--slot", value]))
+    for extra in (["--slot", "1"], ["--slots", "0", "--slot", "1"], ["--slots", "17"], ["--slots", "2", "--slot", "2"]):
+        runner.run(Case([*daemon, *extra]))
+    with_slot = with_leaf(ARENA_MAP, ("tags", 1, "slot"), 1)
+    runner.run(Case([*arena, "--slots", "1"], {"s.yaml": yaml.safe_dump(with_slot).encode()}))  # slot 1 of 1
+    runner.run(Case(["sim", *SHORT, "--quiet", "--alone"]))                                       # one Crazyflie
+    runner.run(Case([*arena, "--alone", "--slots", "0"], dict(files)))
+    for extra in (["--slots", "2"], ["--alone"]):  # options of the client, not of the server
+        runner.run(Case(["sim", "--serve-udp", "1", *SHORT, "--quiet", *extra]))
+
+
+def test_damaged_arena_recordings_for_plot_and_sim_out(runner: Runner) -> None:
+    source = runner.arena
+    meta = json.loads((source / "meta.json").read_text())
+    cf1 = meta["tags"][0]
+    plot = ["plot", "{in}/arena", "--out", "{out}/fig", "--quiet"]
+    metas = [{"tags": value} for value in ([], {}, "cf1", [1], [{"name": "../x"}], [{"name": "cf1"}, {"name": "CF1"}],
+                                           [cf1, cf1], [{"name": "cf1"}, {"name": "nowhere"}], [{}], [{"name": 7}])]
+    for changes in metas:
+        runner.run(Case(plot, {"arena/meta.json": json.dumps(meta | changes).encode()}, arena="{in}"))
+    for name, damage in (("meta.json", "binary"), ("meta.json", "nested"), ("metrics.json", "cut"),
+                         ("metrics.json", "latin1"), ("airtime.csv", "binary"), ("airtime.csv", "nul"),
+                         ("airtime.csv", "quote"), ("airtime.csv", "long_line"), ("cf1/meta.json", "wrong_type"),
+                         ("cf2/estimates.csv", "latin1"), ("cf2/anchors.yaml", "alias_bomb")):
+        valid = (source / name).read_bytes()
+        runner.run(Case(plot, {f"arena/{name}": damaged(valid, damage)}, arena="{in}"))
+    nested = (source / "meta.json").read_bytes()  # an arena inside an arena
+    runner.run(Case(plot, {"arena/cf1/meta.json": nested}, arena="{in}"))
+    for command in (["tune", "{in}/arena", "--no-plots", "--quiet"], ["tune", "{in}/arena/cf1", "--no-plots", "--quiet",
+                                                                       "--max-passes", "1", "--out", "{out}/t"]):
+        runner.run(Case(command, arena="{in}"))
+    # sim --out onto an arena: refused without --force, never through an input, never into a stranger's folder
+    files = {"s.yaml": yaml.safe_dump(ARENA_MAP).encode()}
+    sim = ["sim", "--quiet", "--scenario", "{in}/s.yaml", "--no-plots"]
+    runner.run(Case([*sim, "--out", "{in}/arena"], dict(files), arena="{in}"))
+    runner.run(Case([*sim, "--out", "{in}/arena/cf1"], dict(files), arena="{in}"))
+    runner.run(Case([*sim, "--out", "{in}/arena", "--force", "--anchors", "{in}/arena/cf1/anchors.yaml"], dict(files),
+                    arena="{in}"))
+    runner.run(Case([*sim, "--out", "{out}/arena", "--force", "--json", "{in}/s.yaml"], dict(files), arena="{out}"))
+    runner.run(Case([*sim, "--out", "{out}/arena", "--force"], dict(files), arena="{out}"))
+    runner.run(Case([*sim, "--out", "{out}/arena", "--force", "--scenario", "{out}/arena/meta.json"], dict(files),
+                    arena="{out}"))
+    runner.run(Case(["sim", *SHORT, "--quiet", "--no-plots", "--out", "{out}/arena", "--force"],
+                    arena="{out}"))  # one Crazyflie over an arena

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -9,19 +10,21 @@ from typing import Any
 
 from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
 from uwbloc.bounded import DEFAULT_CAPACITY, resident_mb
+from uwbloc.configfile import ConfigError
 from uwbloc.fileio import check_paths, write_json
 from uwbloc.host_settings import load_host_config
 from uwbloc.limits import MAX_RUN_S
 from uwbloc.link.cflib_link import ReconnectStopped
 from uwbloc.link.transport import LinkError, Transport
 from uwbloc.pipeline.pose import Pose
-from uwbloc.pipeline.runner import HostPipeline
-from uwbloc.protocol import PROTO_VERSION
+from uwbloc.pipeline.runner import HostPipeline, HostSettings
+from uwbloc.pipeline.slots import check_slots
+from uwbloc.protocol import MAX_SLOTS, PROTO_VERSION
 from uwbloc.recording import CsvSink, Recorder
-from uwbloc.report import RunRecord, pipeline_metrics, table
+from uwbloc.report import RunRecord, pipeline_metrics, slot_metrics, table
 
 from .bias_note import announce
-from .bounds import seconds
+from .bounds import count, seconds
 from .errors import UserError
 from .link_log import LinkLog
 from .progress import print_event
@@ -41,6 +44,12 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--anchors", metavar="FILE", help="anchors file (required except for sim://)")
     p.add_argument("--scenario", metavar="FILE", help="sim:// only: the simulated arena (default: embedded)")
     p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section)")
+    p.add_argument("--slots", type=count(0, MAX_SLOTS), metavar="M",
+                   help=f"TWR time slots of the room, 0-{MAX_SLOTS}: several Crazyflies range in turn "
+                        "(docs/multi-tag.md); 0 = none; overrides host.slots")
+    p.add_argument("--slot", type=count(0, MAX_SLOTS - 1), metavar="N",
+                   help="this Crazyflie's slot, 0 to M-1 (default: the last byte of its radio address modulo M); "
+                        "overrides host.slot")
     p.add_argument("--duration", type=seconds(MAX_RUN_S), metavar="S",
                    help=f"stop after S seconds, at most {MAX_RUN_S:g} (default: until Ctrl-C or SIGTERM)")
     p.add_argument("--poses", metavar="FILE", help="stream poses as CSV to FILE ('-' for stdout)")
@@ -61,7 +70,8 @@ def _sim_transport(args: argparse.Namespace, fast: bool) -> tuple[Transport, Anc
 
     sc = load_scenario(args.scenario)
     arena = Arena(sc.arena)
-    arena.crazyflie.keep_rangings = False  # the daemon never reads them: constant memory
+    for cf in arena.crazyflies:  # the daemon never reads them: constant memory
+        cf.keep_rangings = False
     kind = SimTransport if fast else RealtimeSimTransport
     return kind(arena, sc.link, seed=sc.arena.seed + 1), sc.anchors, arena
 
@@ -95,10 +105,22 @@ def _link_event(ev: Any, link_log: LinkLog) -> None:
         link_log.problem(f"link {ev.kind}: {ev.message}")
 
 
+def with_slots(settings: HostSettings, slots: int | None, slot: int | None) -> HostSettings:
+    """--slots / --slot over the settings file's host.slots / host.slot."""
+    if slots is None and slot is None:
+        return settings
+    n = slots if slots is not None else settings.slot_count
+    try:
+        n, slot = check_slots(n, slot, "--")
+    except ConfigError as e:
+        raise UserError(str(e)) from None
+    return dataclasses.replace(settings, slot_count=n, slot=slot)
+
+
 def run(args: argparse.Namespace) -> int:
     check_paths({"--anchors": args.anchors, "--scenario": args.scenario, "--config": args.config},
                 {"--poses": args.poses, "--json": args.json}, {"--out": args.out})
-    settings = load_host_config(args.config)
+    settings = with_slots(load_host_config(args.config), args.slots, args.slot)
     link_log = LinkLog(quiet=args.quiet)
     try:
         return _run(args, settings, link_log)
@@ -169,6 +191,7 @@ def _run(args: argparse.Namespace, settings: Any, link_log: LinkLog) -> int:
     memory["end"] = resident_mb()
     metrics: dict[str, Any] = {"source": args.uri, "wall_s": time.monotonic() - wall0, "run_s": t_last - t0}
     metrics.update(pipeline_metrics(pipeline, record, anchors, settings.localizer.range_std_m))
+    metrics["slots"] = slot_metrics(pipeline.poller.slot_count, pipeline.poller.slot)
     metrics["range_bias"] = bias
     if memory["end"] is not None:
         metrics["memory_mb"] = memory

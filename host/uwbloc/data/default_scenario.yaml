@@ -19,6 +19,10 @@ anchors:
   5: {x: 2.0, y: 3.0, z: 2.9}
   6: {x: 4.0, y: 3.0, z: 2.9}
 
+# Several Crazyflies: `tags:`, a list of {name, address, trajectory, start_s, slot}, each with its
+# own deck, link and host pipeline (`uwbloc sim --scenario classroom` flies four; docs/multi-tag.md).
+# Without it, one Crazyflie flies `trajectory`.
+
 # Ground truth the simulated Crazyflie flies, at a constant path speed.
 trajectory:
   kind: figure8               # hover | circle | figure8 | waypoints
@@ -69,6 +73,8 @@ crazyflie:
 host:
   poll_period_ms: 15.0
   request_timeout_ms: 5.0
+  slots: null                 # TWR time slots of the room (docs/multi-tag.md); null keeps the deck's
+  slot: null                  # this Crazyflie's slot; null: its radio address's last byte modulo slots
   attitude:
     invert_pitch: true        # the stock firmware's pitch has the opposite sign
     yaw_offset_deg: 3.0       # the heading at power-on, measured at set-up

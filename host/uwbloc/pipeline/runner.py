@@ -48,6 +48,8 @@ class HostSettings:
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     onboard_threshold_mm: int | None = None   # send the eq. 5.2 settings to the deck (None: keep)
     onboard_rho_permille: int | None = None
+    slot_count: int | None = None   # TWR time slots of the room, sent to the deck (None: keep; 0: none)
+    slot: int | None = None         # this Crazyflie's slot (None: the radio address's, modulo slot_count)
 
 
 @dataclass(frozen=True)
@@ -109,7 +111,7 @@ class HostPipeline(PipelineLoop[PollResult]):
 
     def _configure(self) -> None:
         s = self.settings
-        self.poller.configure(self.anchors.ids, s.onboard_threshold_mm, s.onboard_rho_permille)
+        self.poller.configure(self.anchors.ids, s.onboard_threshold_mm, s.onboard_rho_permille, s.slot_count, s.slot)
 
     def close(self) -> None:
         self.poller.close()

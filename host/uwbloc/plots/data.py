@@ -63,6 +63,55 @@ def _truth(table: Table | None) -> TruthTrack | None:
     return TruthTrack(table.t, xyz, None if np.all(np.isnan(rpy)) else rpy)
 
 
+# The keys of metrics.json the summary pages read (docs/metrics.md), each with its shape: a
+# number (or null), a mapping of those ("*": any key), a list of one shape, or ANY.
+_NUM, _ANY = "a number", "anything"
+_XYZ = {"x": _NUM, "y": _NUM, "z": _NUM, "3d": _NUM}
+_ONE_CRAZYFLIE: dict[str, Any] = {
+    "rmse_m": _XYZ, "crlb_rmse_m": _XYZ, "p95_m": _NUM, "max_m": _NUM, "mean_error_m": [_NUM],
+    "update_rate_hz": _NUM, "fresh_update_rate_hz": _NUM, "latency_ms": {"p50": _NUM, "p99": _NUM},
+    "poll": {"rate_hz": _NUM, "timeouts": _NUM}, "sim_speed_x": _NUM, "slots": {"slot_count": _NUM, "slot": _NUM},
+    "anchors": {"*": {"success_rate": _NUM, "bad_readings": _NUM, "corrected": _NUM, "bias_m": _NUM, "std_m": _NUM}},
+    "events": [{"t_s": _NUM, "message": _ANY}],
+}
+_METRICS: dict[str, Any] = {**_ONE_CRAZYFLIE, "tags": {"*": _ONE_CRAZYFLIE}, "out_of_slot": _NUM,
+                            "airtime": {"overall": _NUM, "peak": _NUM}, "frames": {"on_air": _NUM, "collisions": _NUM}}
+
+
+def _check_shape(value: Any, shape: Any, where: str) -> None:
+    if shape == _NUM:
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise InputError(f"{where}: {str(value)[:40]!r} is not a number")
+    elif isinstance(shape, dict):
+        if not isinstance(value, dict):
+            raise InputError(f"{where}: expected a mapping, got {type(value).__name__}")
+        for key, item in value.items():
+            sub = shape.get(key, shape.get("*"))
+            if sub is not None:
+                _check_shape(item, sub, f"{where}.{key}")
+    elif isinstance(shape, list):
+        if not isinstance(value, list):
+            raise InputError(f"{where}: expected a list, got {type(value).__name__}")
+        for i, item in enumerate(value):
+            _check_shape(item, shape[0], f"{where}[{i}]")
+
+
+def read_metrics(folder: Path) -> dict[str, Any] | None:
+    """A recording's metrics.json, or None when it has none; InputError naming the key when a
+    value the summary pages read is not what uwbloc writes there."""
+    path = folder / "metrics.json"
+    if not path.is_file():
+        return None
+    try:
+        data = load_json(path, "metrics.json")
+    except InputFileError as e:
+        raise InputError(str(e)) from None
+    if not isinstance(data, dict):
+        return None
+    _check_shape(data, _METRICS, str(path))
+    return data
+
+
 def load_recording(folder: str | Path) -> RunData:
     d, meta, anchors = read_meta(folder)
     estimates_path = d / "estimates.csv"
@@ -83,12 +132,7 @@ def load_recording(folder: str | Path) -> RunData:
             notes.append("ranges.csv: no rows")
     else:
         notes.append("ranges.csv: not in the recording (only simulations log each ranging)")
-    metrics = None
-    if (d / "metrics.json").is_file():
-        try:
-            metrics = load_json(d / "metrics.json", "metrics.json")
-        except InputFileError as e:
-            raise InputError(str(e)) from None
+    metrics = read_metrics(d)
     return RunData(
         name=d.resolve().name, source=str(meta.get("source", "?")), anchors=anchors, estimates=estimates,
         truth=_truth(truth_table), poses=_optional(d, "poses.csv", notes),

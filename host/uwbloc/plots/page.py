@@ -47,7 +47,7 @@ def metrics_html(m: dict[str, Any]) -> str:
     parts = []
     if "rmse_m" in m:
         r, b = m["rmse_m"], m.get("crlb_rmse_m") or {}
-        rows = [("rmse (cm)", *(_cm(r[k]) for k in ("x", "y", "z", "3d")), _cm(m.get("p95_m")), _cm(m.get("max_m")))]
+        rows = [("rmse (cm)", *(_cm(r.get(k)) for k in ("x", "y", "z", "3d")), _cm(m.get("p95_m")), _cm(m.get("max_m")))]
         if b:
             rows.append(("Cramer-Rao bound (cm)", *(_cm(b.get(k)) for k in ("x", "y", "z", "3d")), "", ""))
         me = m.get("mean_error_m")
@@ -77,7 +77,8 @@ def metrics_html(m: dict[str, Any]) -> str:
         parts.append(_rows(rows, ("anchor", "success", "bad readings", "corrected", "bias (cm)", "std (cm)")))
     events = m.get("events") or []
     if events:
-        items = "".join(f"<li>t = {ev['t_s']:.2f} s: {html.escape(str(ev['message']))}</li>" for ev in events[:50])
+        items = "".join(f"<li>t = {_num(ev.get('t_s'), '.2f')} s: {html.escape(str(ev.get('message')))}</li>"
+                        for ev in events[:50])
         parts.append(f"<h3>anchor events</h3><ul>{items}</ul>")
     return "".join(parts) or "<p class=note>no metrics</p>"
 

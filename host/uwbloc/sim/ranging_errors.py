@@ -27,9 +27,15 @@ class RangingErrors:
         self._where = dict(zip(anchors.ids, anchors.as_tuples()))
         self._tag = tag_position
         self._sums: dict[int, _Sums] = {}
+        self.rangings = 0        # every ranging the tag finished
+        self.good_rangings = 0   # those with a distance
 
     def add(self, r: Ranging) -> None:
-        if r.distance_mm <= 0 or r.anchor_id not in self._where:
+        self.rangings += 1
+        if r.distance_mm <= 0:
+            return
+        self.good_rangings += 1
+        if r.anchor_id not in self._where:
             return
         err = r.distance_mm / 1000 - math.dist(self._tag(r.t), self._where[r.anchor_id])
         s = self._sums.setdefault(r.anchor_id, _Sums())

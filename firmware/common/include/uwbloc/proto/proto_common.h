@@ -1,5 +1,5 @@
 /* Generated from protocol/uwbloc.yaml by protocol/generate.py — do not edit. */
-/* uwbloc wire protocol version 4: constants, error codes, enums, flags,
+/* uwbloc wire protocol version 5: constants, error codes, enums, flags,
  * little-endian helpers and the structs shared by messages. */
 #ifndef UWBLOC_PROTO_COMMON_H
 #define UWBLOC_PROTO_COMMON_H
@@ -10,12 +10,12 @@
 #include <stdint.h>
 #include <string.h>
 
-#define PROTO_VERSION 4
-#define PROTO_SPEC_HASH 0xc79616c0u /* layout hash of the whole spec */
+#define PROTO_VERSION 5
+#define PROTO_SPEC_HASH 0x4390ba7fu /* layout hash of the whole spec */
 
 /* A core written against another spec version must not build against these headers. */
 #if defined(UWBLOC_CORE_EXPECTS_PROTO) && UWBLOC_CORE_EXPECTS_PROTO != PROTO_VERSION
-#error "uwbloc/proto headers are protocol version 4 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
+#error "uwbloc/proto headers are protocol version 5 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
 #endif
 
 /* Constants */
@@ -35,6 +35,9 @@
 #define PROTO_TDOA_REMOTES 8 /* other anchors' latest packets one TDoA anchor packet reports */
 #define PROTO_TDOA_PER_PAGE 4 /* TDoA pairs in one app_tdoa reply */
 #define PROTO_TDOA_PAIRS 16 /* TDoA pairs the tag's table holds */
+#define PROTO_MAX_SLOTS 16 /* time slots one TWR room can have (slot_count 0 = no slots: free ranging) */
+#define PROTO_SLOT_AUTO 0xFF /* app_config_set.slot: the slot is the last byte of the Crazyradio address modulo slot_count */
+#define PROTO_PHASE_UNKNOWN 0xFFFFFFFFu /* a phase_us of a node that holds no slot schedule */
 
 /* Engine parameters: the one table of timeouts, gaps and tries that the firmware images,
  * the simulator and replay all use (not part of the spec hash: no byte on a link depends
@@ -53,6 +56,18 @@
 #define PROTO_PARAM_LOCALIZE_MCU_MARGIN_US 500u /* slack for the token sender's microcontroller between its ACK timeout and its next transmission */
 #define PROTO_PARAM_BASE_SILENCE_MARGIN_US 500000u /* added to the longest healthy silence before the base station gives a session up */
 #define PROTO_PARAM_RADIO_RETRY_US 1000u /* an engine whose radio refused to listen tries again after this long */
+#define PROTO_PARAM_TDMA_SLOT_US 8600u /* length of one time slot: six DS-TWR exchanges (a round of six anchors) at 6.8 Mbps with a 128-symbol preamble */
+#define PROTO_PARAM_TDMA_GUARD_US 300u /* a tag's first PING RMARKER comes no earlier than this after its slot starts (preamble, sync error) */
+#define PROTO_PARAM_TDMA_EXCHANGE_US 1300u /* budget of one exchange from the PING's RMARKER to the end of the REPORT: none starts later in its slot */
+#define PROTO_PARAM_TDMA_REPLY_TIMEOUT_US 600u /* in its slot the tag waits at most this long for ANSWER and for REPORT (a lost frame must not eat the slot) */
+#define PROTO_PARAM_TDMA_FINAL_CUTOFF_US 700u /* a tag sends no FINAL later than this before its slot ends (it gives the exchange up) */
+#define PROTO_PARAM_TDMA_TOLERANCE_US 150u /* an anchor accepts a PING this far outside its slot's window (the tags' sync error) */
+#define PROTO_PARAM_TDMA_ANCHOR_GAIN_SHIFT 3u /* an anchor moves its schedule by 1/2^this of a tag's disagreement per accepted PING */
+#define PROTO_PARAM_TDMA_ANCHOR_DISPUTES 3u /* an anchor takes the tags' word over its schedule after this many PINGs in a row it refused that their senders placed in their slots */
+#define PROTO_PARAM_TDMA_ANCHOR_HOLD_US 1000000u /* an anchor forgets its schedule after this long without an accepted slotted PING */
+#define PROTO_PARAM_TDMA_TAG_HOLD_US 500000u /* a tag whose last ANSWER is older than this listens for the schedule again */
+#define PROTO_PARAM_TDMA_TAG_LOST_RANGINGS 12u /* a tag listens for the schedule again after this many slotted rangings in a row without an ANSWER */
+#define PROTO_PARAM_TDMA_DEFAULT_SLOTS 0u /* slot count of the deck until the host sets one (0: none; the deck listens at power-on and joins a room that runs slots) */
 
 /* Error codes: every function of the core returns 0 or one of these. */
 enum uwbloc_error {
