@@ -120,10 +120,19 @@ def load_anchors(path: str | Path) -> AnchorSet:
     """Read and validate an anchors file (see the module docstring for the format)."""
     path = Path(path)
     try:
-        data = load_yaml(read_text(path, "anchors file"), str(path))
+        text = read_text(path, "anchors file")
     except InputFileError as e:
         raise AnchorFileError(str(e)) from None
-    return parse_anchors(data, str(path))
+    return parse_anchors_text(text, str(path))
+
+
+def parse_anchors_text(text: str, source: str = "anchors") -> AnchorSet:
+    """The text of an anchors file (e.g. uploaded to the dashboard); `source` names it in errors."""
+    try:
+        data = load_yaml(text, source)
+    except InputFileError as e:
+        raise AnchorFileError(str(e)) from None
+    return parse_anchors(data, source)
 
 
 def parse_anchors(mapping: Any, source: str = "anchors") -> AnchorSet:

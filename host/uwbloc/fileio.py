@@ -112,10 +112,12 @@ def _mode_for(target: Path) -> int:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, mode: int | None = None) -> Iterator[Path]:
     """A temporary path beside `path` to write to; renamed onto `path` when the block ends without
     an error, removed when it raises: a failed run leaves the old file as it was. An OSError of
-    the file system (a full disk) becomes an OutputError naming `path`."""
+    the file system (a full disk) becomes an OutputError naming `path`. `mode` (e.g. 0o600 for a
+    secret) is set before the first byte is written; by default the file gets the old file's mode,
+    or the one the umask gives a new file."""
     if _is_special(Path(path)):
         try:
             yield Path(path)
@@ -131,11 +133,13 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp = target.parent / f".{target.stem}.{secrets.token_hex(4)}.tmp{target.suffix}"
     try:
         open(tmp, "x").close()
+        if mode is not None:
+            os.chmod(tmp, mode)
     except OSError as e:
         raise OutputError(f"cannot write {path}: {_reason(e)}") from None
     try:
         yield tmp
-        os.chmod(tmp, _mode_for(target))
+        os.chmod(tmp, _mode_for(target) if mode is None else mode)
         os.replace(tmp, target)
     except OSError as e:
         if e.errno is None:  # an error of the writer's own (it names its file), not the disk's

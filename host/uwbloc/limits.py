@@ -16,6 +16,8 @@ MAX_RUN_S = 7 * 86_400.0
 MAX_BENCH_S = 3600.0
 #: Solver problems per benchmark (`bench --problems`).
 MAX_BENCH_PROBLEMS = 1_000_000
+#: Student stations a simulated course runs on one machine (one process each).
+MAX_STUDENTS = 32
 #: The host's poll period and request timeout (`host: poll_period_ms, request_timeout_ms`).
 MIN_POLL_PERIOD_MS, MAX_POLL_PERIOD_MS = 1.0, 1000.0
 MIN_REQUEST_TIMEOUT_MS, MAX_REQUEST_TIMEOUT_MS = 0.1, 1000.0

@@ -15,6 +15,7 @@ from uwbloc.pipeline.runner import HostPipeline, PollResult
 from uwbloc.recording import RangeLog
 from uwbloc.replay import ReplayTransport, run_replay
 
+from .test_pipeline_timing import TAG as DECK_TAG
 from .test_pipeline_timing import DeckLink, room
 
 TAG = np.array([2.5, 3.5, 1.0])
@@ -107,3 +108,64 @@ def test_a_wall_clock_pipeline_keeps_counting() -> None:
         link.range_all(link.clock.now())
         pipeline.step()
     assert pipeline.stats.polls.ticks == 3
+
+
+class _CountingOpens(DeckLink):
+    def __init__(self, anchors: AnchorSet) -> None:
+        super().__init__(anchors, SteppedClock(), rtt_s=0.002)
+        self.opens = 0
+        self.config_sets = 0
+
+    def open(self) -> None:
+        self.opens += 1
+
+    def request(self, packet: bytes, timeout_s: float, accept=None) -> bytes | None:  # type: ignore[no-untyped-def]
+        self.config_sets += packet[:1] == bytes([0x02])  # app_config_set
+        return super().request(packet, timeout_s, accept)
+
+
+def _fly(pipeline: HostPipeline, link: DeckLink, polls: int) -> list[Pose]:
+    out = []
+    for _ in range(polls):
+        link.range_all(link.clock.now())
+        link.clock.sleep_until(link.clock.now() + 0.015)
+        pose = pipeline.step()
+        if pose is not None:
+            out.append(pose)
+    return out
+
+
+def test_new_anchors_take_effect_at_the_next_poll_on_the_same_link() -> None:
+    import threading
+
+    from uwbloc.protocol import PROTO_VERSION, AppConfigSet
+
+    anchors = room(6)
+    link = _CountingOpens(anchors)
+    assert AppConfigSet(anchor_count=1, anchor_ids=(1,) + (0,) * 15, threshold_mm=0, rho_permille=0,
+                        proto_version=PROTO_VERSION).encode()[:1] == bytes([0x02])
+    pipeline = HostPipeline(link, anchors)
+    pipeline.start()
+    before = _fly(pipeline, link, 40)
+    assert np.linalg.norm(before[-1].position - DECK_TAG) < 0.05
+    # The room's frame moved (an offset applied on the teacher's dashboard), from another thread.
+    offset = np.array([1.0, -0.5, 0.25])
+    moved = AnchorSet(anchors.ids, anchors.positions + offset)
+    t = threading.Thread(target=pipeline.set_anchors, args=(moved,))
+    t.start()
+    t.join()
+    sets = link.config_sets
+    after = _fly(pipeline, link, 40)
+    assert pipeline.anchors is moved and link.config_sets == sets  # same ids: the deck is not told anything
+    # A fresh localizer: no slow drift from the old frame to the new one.
+    errors = [float(np.linalg.norm(p.position - (DECK_TAG + offset))) for p in after]
+    assert max(errors[3:]) < 0.1, errors[:6]
+    # One anchor less: the deck is configured with the new ids.
+    fewer = AnchorSet(moved.ids[:5], moved.positions[:5])
+    pipeline.set_anchors(fewer)
+    link.anchors = AnchorSet(anchors.ids[:5], anchors.positions[:5])  # the deck ranges what it is told to
+    last = _fly(pipeline, link, 40)
+    assert pipeline.poller.anchor_ids == fewer.ids and link.config_sets == sets + 1
+    assert np.linalg.norm(last[-1].position - (DECK_TAG + offset)) < 0.05
+    assert link.opens == 1 and pipeline.stats.poses == len(before) + len(after) + len(last)
+    assert set(pipeline.stats.host_corrections) == set(anchors.ids)  # counted across the switches

@@ -91,6 +91,7 @@ class Case:
     recording: bool = False                  # copy the shared recording to {in}/rec first
     arena: str = ""                          # "{in}" or "{out}": copy the arena's recording to .../arena first
     links: dict[str, str] = field(default_factory=dict)  # {in}/name -> a symlink to {in}/target
+    private: tuple[str, ...] = ("k",)        # inputs only their owner may read (a station's key)
 
     def label(self) -> str:
         return " ".join(self.argv)[:200]
@@ -121,6 +122,8 @@ class Runner:
                 target.mkdir(exist_ok=True)
             else:
                 target.write_bytes(data)
+                if name in case.private:
+                    target.chmod(0o600)
         for name, to in case.links.items():
             (inp / name).symlink_to(inp / to)
         before = digest(inp)
@@ -695,3 +698,50 @@ def test_damaged_arena_recordings_for_plot_and_sim_out(runner: Runner) -> None:
                     arena="{out}"))
     runner.run(Case(["sim", *SHORT, "--quiet", "--no-plots", "--out", "{out}/arena", "--force"],
                     arena="{out}"))  # one Crazyflie over an arena
+
+
+# --- the course's commands: every bad argument and file refused before a bus or a dashboard
+# opens (loopback endpoints only, should one open)
+
+TEACHER = ["teacher", "--state", "{out}/st", "--listen", "tcp/127.0.0.1:0", "--http", "127.0.0.1:0", "--quiet"]
+STUDENT = ["student", "--cf", "cf1", "--key", "{in}/k", "--teacher", "tcp/127.0.0.1:9", "--quiet"]
+KEY = b"0123456789abcdef\n"
+REGISTRY = b"crazyflies:\n  E7E7E7E701: {name: cf1, uri: radio://0/80/2M/E7E7E7E701}\n"
+REFUSED = ("0", "-1", "nan", "inf", "-inf", "1e308", "", "x", "1,2")
+
+
+def test_absurd_arguments_of_the_course_commands(runner: Runner) -> None:
+    options = [(["classroom", "--quiet", "--http", "127.0.0.1:0"], "--sim"),
+               (["classroom", "--quiet", "--http", "127.0.0.1:0", "--sim", "1"], "--duration"),
+               (["bench", "classroom"], "--students"), (["bench", "classroom"], "--duration"),
+               (TEACHER, "--duration"), (STUDENT, "--duration"),
+               ([*STUDENT, "--uri", "sim://"], "--sim-epoch")]
+    for base, option in options:
+        for value in REFUSED:
+            if option == "--sim-epoch" and value in ("0", "-1", "1e308"):
+                continue  # an epoch is any finite time
+            runner.run(Case([*base, option, value], {"k": KEY}))
+    for value in ("33", "1000"):
+        runner.run(Case(["classroom", "--sim", value, "--quiet"]))
+        runner.run(Case(["bench", "classroom", "--students", value]))
+
+
+def test_damaged_files_of_the_course_commands(runner: Runner) -> None:
+    for damage in DAMAGE:
+        runner.run(Case([*TEACHER, "--duration", "0.2", "--registry", "{in}/r.yaml"],
+                        {"r.yaml": damaged(REGISTRY, damage)}))
+        runner.run(Case([*TEACHER, "--duration", "0.2", "--anchors", "{in}/a.yaml"],
+                        {"a.yaml": damaged(ANCHORS, damage)}))
+    for data in (b"", b"\xff\xfe\x00key", b"k" * 100_000):
+        runner.run(Case([*STUDENT, "--duration", "0.2"], {"k": data}))
+
+
+def test_course_outputs_onto_inputs(runner: Runner) -> None:
+    files = {"a.yaml": ANCHORS, "r.yaml": REGISTRY, "k": KEY, "c.yaml": CONFIG}
+    for target in ("{in}/a.yaml", "{in}/r.yaml"):
+        runner.run(Case([*TEACHER, "--duration", "0.2", "--anchors", "{in}/a.yaml", "--registry", "{in}/r.yaml",
+                         "--json", target], dict(files)))
+    for target in ("{in}/k", "{in}/c.yaml"):
+        runner.run(Case([*STUDENT, "--duration", "0.2", "--config", "{in}/c.yaml", "--json", target], dict(files)))
+    runner.run(Case(["classroom", "--sim", "1", "--quiet", "--duration", "1", "--state", "{out}/st", "--json",
+                     "{out}/st/registry.yaml"]))

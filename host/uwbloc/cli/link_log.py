@@ -48,6 +48,8 @@ class LinkLog(logging.Handler):
         `silence` loggers lose their warnings (what the caller reports itself, as link events)."""
         for name in logger_names + silence:
             lg = logging.getLogger(name)
+            if any(lg is seen for seen, _, _ in self._saved):  # installed already (a link opened again)
+                continue
             self._saved.append((lg, lg.level, lg.propagate))
             if name in silence:
                 lg.setLevel(logging.ERROR)

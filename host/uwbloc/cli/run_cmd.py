@@ -88,15 +88,19 @@ def open_uri(args: argparse.Namespace, link_log: LinkLog) -> tuple[Transport, An
         raise UserError("--scenario is for --uri sim:// only")
     if not args.anchors:
         raise UserError(f"--anchors FILE is needed with --uri {uri}")
+    anchors = load_anchors(args.anchors)
+    return link_transport(uri, link_log), anchors, None
+
+
+def link_transport(uri: str, link_log: LinkLog) -> Transport:
+    """radio:// or udp:// through cflib; a lost link (a Crazyflie reboot, a restarted simulator)
+    is retried for 30 s, then fatal."""
     from uwbloc.link.cflib_link import CflibTransport, ReconnectingTransport
 
-    anchors = load_anchors(args.anchors)
     # cflib logs every link error with a traceback, uwbloc.link each retry: one line per problem instead
     link_log.install("cflib", silence=("uwbloc.link",))
-    # A lost link (a Crazyflie reboot, a restarted simulator) is retried for 30 s, then fatal.
-    transport = ReconnectingTransport(CflibTransport(uri), retry_for_s=30.0, retry_open=True,
-                                      on_event=lambda ev: _link_event(ev, link_log))
-    return transport, anchors, None
+    return ReconnectingTransport(CflibTransport(uri), retry_for_s=30.0, retry_open=True,
+                                 on_event=lambda ev: _link_event(ev, link_log))
 
 
 def _link_event(ev: Any, link_log: LinkLog) -> None:

@@ -9,6 +9,7 @@ transport (sim://, radio://, udp://, and the replay of a recording):
     pipeline.on_batch(cb)     # every poll that brought distances: PollResult(batch, estimate, pose)
     for pose in pipeline.run(duration_s): ...    # or drive it with step()
     pipeline.stats            # PipelineStats: a snapshot of the counters so far
+    pipeline.set_anchors(a)   # localize on other anchors from the next poll (any thread; link kept)
 
 Callbacks run in the polling thread, in the order they were registered, before `run()` yields
 the pose; they must be quick (a poll is due every 15 ms). The objects they receive are not
@@ -16,6 +17,7 @@ modified by the pipeline afterwards: they may be kept.
 """
 from __future__ import annotations
 
+import threading
 import time
 from collections import deque
 from collections.abc import Callable
@@ -76,6 +78,9 @@ class HostPipeline(PipelineLoop[PollResult]):
         self._attitude: Attitude | None = None
         self._started = False
         self._restored = 0
+        self._anchors_lock = threading.Lock()
+        self._next_anchors: AnchorSet | None = None
+        self._earlier_corrections: dict[int, int] = {}  # eq. 5.2 counts of the localizers replaced
 
     # --- observers (on_pose, on_batch: PipelineLoop's)
 
@@ -91,9 +96,35 @@ class HostPipeline(PipelineLoop[PollResult]):
 
     @property
     def stats(self) -> PipelineStats:
-        counts = self.localizer.correction.counts.tolist()
-        return self._tally.snapshot(self.poller.stats, self._restored,
-                                    {a: int(c) for a, c in zip(self.anchors.ids, counts)})
+        return self._tally.snapshot(self.poller.stats, self._restored, self._corrections())
+
+    def _corrections(self) -> dict[int, int]:
+        out = dict(self._earlier_corrections)
+        for a, c in zip(self.anchors.ids, self.localizer.correction.counts.tolist()):
+            out[a] = out.get(a, 0) + int(c)
+        return out
+
+    # --- the anchors
+
+    def set_anchors(self, anchors: AnchorSet) -> None:
+        """Localize on `anchors` from the next poll on (the room's anchors moved, were offset or
+        mirrored): the next step() tells the deck the new ids when they differ and starts a fresh
+        localizer and anchor monitor (what the old ones knew was of the old positions). The link
+        stays open. Safe to call from any thread; the switch happens in the polling thread."""
+        with self._anchors_lock:
+            self._next_anchors = anchors
+
+    def _switch_anchors(self) -> None:
+        with self._anchors_lock:
+            anchors, self._next_anchors = self._next_anchors, None
+        if anchors is None:
+            return
+        self._earlier_corrections = self._corrections()
+        self.anchors = anchors
+        self.localizer = Localizer(self.settings.localizer, anchors)
+        self.monitor = AnchorMonitor(anchors.ids, self.settings.localizer.monitor)
+        if self._started:
+            self._configure()
 
     @property
     def started(self) -> bool:
@@ -105,6 +136,7 @@ class HostPipeline(PipelineLoop[PollResult]):
     def start(self) -> None:
         if self._started:
             return
+        self._switch_anchors()
         self.transport.open()
         self._configure()
         self._started = True
@@ -120,6 +152,7 @@ class HostPipeline(PipelineLoop[PollResult]):
 
     def step(self) -> Pose | None:
         """One poll and everything after it."""
+        self._switch_anchors()
         restored = self.transport.restored_connections
         if restored != self._restored:  # a new connection may be a rebooted deck: configure it again
             self._restored = restored

@@ -49,7 +49,8 @@ def metrics_html(m: dict[str, Any]) -> str:
         r, b = m["rmse_m"], m.get("crlb_rmse_m") or {}
         rows = [("rmse (cm)", *(_cm(r.get(k)) for k in ("x", "y", "z", "3d")), _cm(m.get("p95_m")), _cm(m.get("max_m")))]
         if b:
-            rows.append(("Cramer-Rao bound (cm)", *(_cm(b.get(k)) for k in ("x", "y", "z", "3d")), "", ""))
+            bound = (_cm(b.get(k)) for k in ("x", "y", "z", "3d"))
+            rows.append(("Cramer-Rao bound (cm)", *bound, "", ""))
         me = m.get("mean_error_m")
         if me:
             rows.append(("mean error, estimate - truth (cm)", *(_cm(v) for v in me), "", "", ""))
