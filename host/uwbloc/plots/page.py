@@ -47,7 +47,8 @@ def metrics_html(m: dict[str, Any]) -> str:
     parts = []
     if "rmse_m" in m:
         r, b = m["rmse_m"], m.get("crlb_rmse_m") or {}
-        rows = [("rmse (cm)", *(_cm(r.get(k)) for k in ("x", "y", "z", "3d")), _cm(m.get("p95_m")), _cm(m.get("max_m")))]
+        rmse = (_cm(r.get(k)) for k in ("x", "y", "z", "3d"))
+        rows = [("rmse (cm)", *rmse, _cm(m.get("p95_m")), _cm(m.get("max_m")))]
         if b:
             bound = (_cm(b.get(k)) for k in ("x", "y", "z", "3d"))
             rows.append(("Cramer-Rao bound (cm)", *bound, "", ""))
