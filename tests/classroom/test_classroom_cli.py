@@ -43,7 +43,7 @@ def test_the_one_command_demo(tmp_path: Path) -> None:
 
 
 def test_bad_input(capsys, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    one_line_error(capsys, ["classroom", "--sim", "0"], "--sim must be 1-32")
+    one_line_error(capsys, ["classroom", "--sim", "0"], "--sim: 0 is outside 1-32")
     one_line_error(capsys, ["classroom", "--sim", "2", "--http", "nowhere"], "HOST:PORT")
     one_line_error(capsys, ["classroom", "--sim", "2", "--duration", "-1"], "--duration")
     one_line_error(capsys, ["classroom", "--sim", "2", "--anchor-off", "3:20"], "ID:FROM:TO")
