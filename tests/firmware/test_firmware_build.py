@@ -37,7 +37,7 @@ def _make(directory: Path, *args: str) -> str:
 
 
 @needs_arm
-@pytest.mark.parametrize("role", ["anchor", "base"])
+@pytest.mark.parametrize("role", ["anchor", "base", "tdoa"])
 def test_anchor_image_builds_within_budget(role: str, tmp_path: Path) -> None:
     out = _make(ANCHOR, f"ROLE={role}", f"BUILD={tmp_path}")
     elf = tmp_path / f"uwbloc-{role}.elf"
@@ -64,6 +64,28 @@ def test_anchor_address_override_is_checked(tmp_path: Path) -> None:
 
 
 @needs_arm
+def test_tdoa_role_takes_its_cycle_from_the_build_and_checks_it(tmp_path: Path) -> None:
+    out = _make(ANCHOR, "ROLE=tdoa", "SLOTS=16", "SLOT_US=900", "SLOT=15", "ADDR=40", f"BUILD={tmp_path}")
+    assert "budget: text" in out
+    flags = (tmp_path / "flags").read_text()
+    for d in ("-DUWBLOC_ROLE_TDOA=1", "-DUWBLOC_TDOA_SLOTS=16", "-DUWBLOC_TDOA_SLOT_US=900", "-DUWBLOC_TDOA_SLOT=15",
+              "-DUWBLOC_ANCHOR_ADDR=40"):
+        assert d in flags
+    # the TDoA anchor's engine is in the image, the TWR responder's is not
+    syms = subprocess.run(["arm-none-eabi-nm", str(tmp_path / "uwbloc-tdoa.elf")], check=True, capture_output=True,
+                          text=True).stdout
+    assert "tdoa_anchor_on_event" in syms and "dw1000_ops_tx_start_at" in syms
+    assert "anchor_engine_on_event" not in syms
+    for bad, message in ((("SLOTS=33",), "SLOTS must be 1..32"), (("SLOTS=16", "SLOT_US=1000"), "a cycle of at most"),
+                         (("SLOTS=4", "SLOT=4"), "SLOT must be below SLOTS")):
+        r = subprocess.run(["make", "-C", str(ANCHOR), "ROLE=tdoa", *bad, f"BUILD={tmp_path / 'bad'}"],
+                           capture_output=True, text=True)
+        assert r.returncode != 0 and message in r.stdout + r.stderr, bad
+    r = subprocess.run(["make", "-C", str(ANCHOR), "ROLE=tdma"], capture_output=True, text=True)
+    assert r.returncode != 0 and "ROLE must be anchor, base or tdoa" in r.stdout + r.stderr
+
+
+@needs_arm
 def test_deck_app_compiles_against_the_declared_upstream_api(tmp_path: Path) -> None:
     out = _make(DECK, "check-stubs", f"STUB_BUILD={tmp_path}")
     objs = sorted(tmp_path.rglob("*.o"))
@@ -86,6 +108,13 @@ def test_deck_app_configuration() -> None:
     src = (DECK / "src" / "uwbloc_deck.c").read_text()
     assert re.search(r"\.vid = UWBLOC_DECK_VID", src) and "#define UWBLOC_DECK_VID 0xBC" in src
     assert "#define UWBLOC_DECK_PID 0x06" in src
+    # check-stubs compiles every wrapper it finds; the real (Kbuild) build only those it lists
+    wrappers = {p.stem for p in (DECK / "src" / "core").glob("*.c")}
+    listed = set(re.findall(r"^obj-y \+= (\w+)\.o$", (DECK / "src" / "core" / "Kbuild").read_text(), re.M))
+    assert wrappers == listed
+    # both modes: the TDoA listener's sources are in, and the app serves through the tag node
+    assert {"uwbloc_tag_node", "uwbloc_tdoa_tag", "uwbloc_tdoa_clock", "uwbloc_tdoa_table", "uwbloc_tdoa_app"} <= listed
+    assert "tag_node_handle(" in src and "tag_node_on_event(" in src
 
 
 def _core_objects(cc: str, flags: list[str], out: Path) -> list[Path]:

@@ -15,7 +15,7 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     from uwbloc.fileio import OutputError
     from uwbloc.inputs import InputFileError
     from uwbloc.link.transport import LinkError
-    from uwbloc.pipeline.poller import PollError
+    from uwbloc.pipeline.deck_config import PollError
     from uwbloc.protocol import ProtocolError
     from uwbloc.recording import InputError, RecordingError
     from uwbloc.tune.evaluate import TuneError

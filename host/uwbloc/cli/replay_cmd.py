@@ -2,14 +2,13 @@
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from uwbloc.anchors import MAX_COORDINATE_M, load_anchors
+from uwbloc.anchors import load_anchors
 from uwbloc.fileio import check_paths, write_json
 from uwbloc.host_settings import load_host_config
 from uwbloc.recording import load_ranges, load_tdoa, load_truth
@@ -22,6 +21,7 @@ from .bias_note import announce
 from .errors import UserError
 from .plot_cmd import replay_plots_dir
 from .progress import Progress
+from .start_point import add_start_argument, start_point
 
 
 def add_parser(sub: Any) -> None:
@@ -34,8 +34,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--anchors", required=True, metavar="FILE", help="anchors file (YAML id -> {x, y, z})")
     p.add_argument("--ranges", metavar="FILE", help="ranges.csv")
     p.add_argument("--tdoa", metavar="FILE", help="tdoa.csv (instead of --ranges)")
-    p.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                   help="with --tdoa: the take-off point the log starts at (default: a fix from the data)")
+    add_start_argument(p, "with --tdoa: the take-off point the log starts at (default: a fix from the data)")
     p.add_argument("--truth", metavar="FILE", help="truth.csv, to score the estimates")
     p.add_argument("--out", required=True, metavar="FILE", help="estimates.csv to write (t_ms,x_m,y_m,z_m)")
     p.add_argument("--config", metavar="FILE", help="host settings (a YAML file with a `host:` section)")
@@ -50,11 +49,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("give one recording: --ranges FILE or --tdoa FILE")
     if args.start is not None and args.tdoa is None:
         raise UserError("--start is for --tdoa replays (a range replay starts from a fix)")
-    if args.start is not None and not all(math.isfinite(v) for v in args.start):
-        raise UserError(f"--start {' '.join(map(str, args.start))}: not finite")
-    if args.start is not None and any(abs(v) > MAX_COORDINATE_M for v in args.start):
-        raise UserError(f"--start {' '.join(f'{v:g}' for v in args.start)}: beyond +-{MAX_COORDINATE_M:g} m "
-                        "(a room, in metres)")
+    start = start_point(args.start)
     check_paths({"--anchors": args.anchors, "--ranges": args.ranges, "--tdoa": args.tdoa, "--truth": args.truth,
                  "--config": args.config},
                 {"--out": args.out, "--json": args.json},
@@ -68,7 +63,6 @@ def run(args: argparse.Namespace) -> int:
         source, rows, t_s = args.tdoa, f"{len(tlog.t_s)} TDoA", tlog.t_s
         truth = _scored_by(track, args.truth, t_s)
         progress = Progress("replay", float(t_s[-1] - t_s[0]), enabled=not args.quiet)
-        start = (float(args.start[0]), float(args.start[1]), float(args.start[2])) if args.start is not None else None
         metrics = run_tdoa_replay(anchors, tlog, settings, args.out, truth, start,
                                   lambda done, total: progress.update(done))
         log = None
