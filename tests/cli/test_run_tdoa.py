@@ -109,7 +109,4 @@ def test_run_refuses_arguments_of_the_other_mode(capsys, tmp_path: Path) -> None
     one_line_error(capsys, base + ["--mode", "tdoa", "--out", str(tmp_path / "rec")], "--out", "--poses")
     one_line_error(capsys, base + ["--start", "1", "2", "0"], "--start", "--mode tdoa")
     one_line_error(capsys, base + ["--mode", "tdoa", "--start", "1", "nan", "0"], "--start", "not finite")
-    with pytest.raises(SystemExit) as e:
-        from uwbloc.cli.main import main
-        main(base + ["--mode", "tdma"])
-    assert e.value.code == 2
+    one_line_error(capsys, base + ["--mode", "tdma"], "--mode", "invalid choice")
