@@ -745,3 +745,13 @@ def test_course_outputs_onto_inputs(runner: Runner) -> None:
         runner.run(Case([*STUDENT, "--duration", "0.2", "--config", "{in}/c.yaml", "--json", target], dict(files)))
     runner.run(Case(["classroom", "--sim", "1", "--quiet", "--duration", "1", "--state", "{out}/st", "--json",
                      "{out}/st/registry.yaml"]))
+
+
+def test_absurd_arguments_of_run_in_tdoa_mode(runner: Runner) -> None:
+    base = ["run", "--uri", "udp://127.0.0.1:9", "--anchors", "{in}/a.yaml", "--mode", "tdoa", "--quiet"]
+    for value in ("nan", "inf", "-inf", "1e308", "x", ""):
+        runner.run(Case([*base, "--duration", "0.3", "--start", "1", value, "0"], {"a.yaml": ANCHORS}))
+    for value in REFUSED:
+        runner.run(Case([*base, "--duration", value], {"a.yaml": ANCHORS}))
+    runner.run(Case([*base, "--duration", "0.3", "--slots", "4"], {"a.yaml": ANCHORS}))
+    runner.run(Case([*base, "--duration", "0.3", "--poses", "{in}/a.yaml"], {"a.yaml": ANCHORS}))
