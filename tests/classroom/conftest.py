@@ -66,9 +66,11 @@ ROOM_FILE = "1: {x: 0.0, y: 0.0, z: 0.2}\n2: {x: 0.0, y: 6.0, z: 0.2}\n3: {x: 6.
             "4: {x: 6.0, y: 6.0, z: 0.2}\n5: {x: 2.0, y: 3.0, z: 2.9}\n6: {x: 4.0, y: 3.0, z: 2.9}\n"
 
 
-def make_teacher(directory: Path, names: tuple[str, ...] = STATIONS, mocap: object = None):  # type: ignore[no-untyped-def]
-    """A teacher on a free loopback port, its registry of simulated Crazyflies, the simulated
-    room's base station behind the Run button."""
+def make_teacher(directory: Path, names: tuple[str, ...] = STATIONS, mocap: object = None,  # type: ignore[no-untyped-def]
+                 slot_count: int | None = None):
+    """A teacher on a free loopback port, its registry of simulated Crazyflies (in `slot_count`
+    TWR time slots, by radio address, when given), the simulated room's base station behind the
+    Run button."""
     from uwbloc.classroom.calibration import SelfLocalization
     from uwbloc.classroom.registry import Crazyflie, Registry
     from uwbloc.classroom.teacher import Teacher, TeacherConfig
@@ -78,7 +80,7 @@ def make_teacher(directory: Path, names: tuple[str, ...] = STATIONS, mocap: obje
     room = load_scenario(None)
     reg = directory / "registry.yaml"
     Registry([Crazyflie(f"E7E7E7E7{i + 1:02X}", n, "sim://", f"student {i + 1}") for i, n in enumerate(names)],
-             reg).save()
+             reg, slot_count).save()
     cal = SelfLocalization(lambda: SimSerialPort(room.arena), room.anchors.ids)
     return Teacher(TeacherConfig(directory / "teacher", listen=(f"tcp/127.0.0.1:{free_port()}",), registry_file=reg),
                    mocap=mocap, self_localization=cal)

@@ -38,7 +38,12 @@ def test_load_save_round_trip(tmp_path: Path) -> None:
     ("crazyflies:\n  E7E7E7E701: {name: cf1, colour: red}\n", "unknown key"),
     ("crazyflies:\n  E7E7E7E701: {name: cf1, area: {min: [0, 0], max: [1, 1, 1]}}\n", "area"),
     ("crazyflies: [1, 2]\n", "mapping"),
-    ("students: {}\n", "one key"),
+    ("students: {}\n", "expected crazyflies"),
+    ("slots: 4\ncrazyflies:\n  E7E7E7E701: {name: cf1}\n  E7E7E7E705: {name: cf2}\n", "same time slot 1 of 4"),
+    ("slots: 4\ncrazyflies:\n  E7E7E7E701: {name: cf1, slot: 4}\n", "not one of the 4 slots"),
+    ("crazyflies:\n  E7E7E7E701: {name: cf1, slot: 2}\n", "needs the registry's slot count"),
+    ("slots: 99\ncrazyflies: {}\n", "not a slot count"),
+    ("slots: 4\ncrazyflies:\n  E7E7E7E701: {name: cf1, slot: x}\n", "not a time slot"),
     ("crazyflies: {E7E7E7E701: {name: cf1}\n", "YAML"),
 ])
 def test_bad_registries_are_named(tmp_path: Path, text: str, needle: str) -> None:
@@ -56,3 +61,19 @@ def test_add_refuses_duplicates(tmp_path: Path) -> None:
     with pytest.raises(RegistryError):
         reg.update("cf9", student="x")
     assert Registry.load(tmp_path / "new.yaml").names() == ["cf1"]
+
+
+def test_time_slots_by_address_or_by_entry(tmp_path: Path) -> None:
+    """slots: N puts every Crazyflie in its radio address's slot (last byte modulo N, as the deck
+    takes it) unless its entry names one; a change that would share a slot is refused and not saved."""
+    p = tmp_path / "reg.yaml"
+    p.write_text("slots: 4\ncrazyflies:\n  E7E7E7E701: {name: cf1}\n  E7E7E7E705: {name: cf2, slot: 2}\n"
+                 "  E7E7E7E707: {name: cf3}\n")
+    reg = Registry.load(p)
+    assert [reg.slot_of(reg.get(n)) for n in ("cf1", "cf2", "cf3")] == [1, 2, 3]
+    with pytest.raises(RegistryError, match="cf2 and cf1"):
+        reg.update("cf2", slot=1)
+    reg.update("cf2", slot=0)
+    again = Registry.load(p)
+    assert again.slot_count == 4 and again.get("cf2").slot == 0 and again.slot_of(again.get("cf2")) == 0
+    assert Registry.load(tmp_path / "none.yaml").slot_of(Crazyflie("E7E7E7E701", "cf1", "sim://")) is None

@@ -15,6 +15,7 @@ Transport.{uri, clock, close}.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -80,6 +81,19 @@ class PipelineLink:
             if anchors is not None and self._pipeline is not None:
                 self._pipeline.set_anchors(anchors)
             self._cv.notify_all()
+
+    @property
+    def deck_slot(self) -> tuple[int, int]:
+        """(slot count, slot) as the deck last reported them; (0, 0) before it did or without slots."""
+        pipeline = self._pipeline
+        return (0, 0) if pipeline is None else (pipeline.poller.slot_count, pipeline.poller.slot)
+
+    def set_slots(self, slot_count: int, slot: int | None) -> None:
+        """Range in this TWR time slot from the next poll (and in every pipeline after it)."""
+        with self._cv:
+            self._settings = dataclasses.replace(self._settings, slot_count=slot_count, slot=slot)
+            if self._pipeline is not None:
+                self._pipeline.set_slots(slot_count, slot)
 
     def close(self) -> None:
         with self._cv:

@@ -2,12 +2,18 @@
 unique name, the student it is assigned to, and its flying area; persistent in a YAML file.
 
     # uwbloc classroom registry
+    slots: 4                                 # optional: the room's TWR time slots (0-MAX_SLOTS)
     crazyflies:
       E7E7E7E701:                            # radio address, 10 hex digits
         name: cf1                            # unique; the motion-capture rigid body has this name
         uri: radio://0/80/2M/E7E7E7E701      # optional (default: radio://0/80/2M/<address>)
         student: Alice                       # optional
         area: {min: [0, 0, 0], max: [3, 3, 2]}   # optional flying area (m)
+        slot: 2                              # optional TWR time slot (needs slots)
+
+With `slots`, every station ranges in its Crazyflie's slot: the entry's `slot`, or else the
+radio address's last byte modulo `slots` (what the deck takes by itself). Two Crazyflies in one
+slot would collide on the air, so a registry that puts two there is refused, naming both.
 
 The radio address is the primary identifier, as in the seed's course without Vicon; the name is
 what everything else (bus keys, station keys, rigid bodies) goes by.
@@ -25,13 +31,15 @@ import yaml
 
 from uwbloc.inputs import InputFileError, load_yaml_file
 from uwbloc.link.uri import UriError, parse_radio_uri, parse_udp_uri
+from uwbloc.protocol import MAX_SLOTS
 
 from . import keys
 from .areas import Area, AreaError
 from .credentials import write_private
 
 _ADDRESS = re.compile(r"[0-9A-F]{10}")
-_ENTRY_KEYS = ("name", "uri", "student", "area")
+_ENTRY_KEYS = ("name", "uri", "student", "area", "slot")
+_FILE_KEYS = ("crazyflies", "slots")
 
 
 class RegistryError(ValueError):
@@ -45,6 +53,7 @@ class Crazyflie:
     uri: str
     student: str = ""
     area: Area | None = None
+    slot: int | None = None   # its TWR time slot; None: the radio address's (see slot_of)
 
 
 def default_uri(address: str) -> str:
@@ -95,14 +104,27 @@ def parse_entry(address: Any, d: Any, where: str) -> Crazyflie:
             area = Area.from_mapping(d["area"], f"{where}.area")
         except AreaError as e:
             raise RegistryError(str(e)) from None
-    return Crazyflie(addr, name, check_uri(uri, addr, f"{where}.uri"), student, area)
+    slot = d.get("slot")
+    if slot is not None and (isinstance(slot, bool) or not isinstance(slot, int) or not 0 <= slot < MAX_SLOTS):
+        raise RegistryError(f"{where}.slot: {slot!r} is not a time slot (0-{MAX_SLOTS - 1})")
+    return Crazyflie(addr, name, check_uri(uri, addr, f"{where}.uri"), student, area, slot)
+
+
+def check_slot_count(value: Any, where: str) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_SLOTS:
+        raise RegistryError(f"{where}: {value!r} is not a slot count (0-{MAX_SLOTS}; 0 = no slots)")
+    return value
 
 
 class Registry:
     """Thread-safe; every change is saved to the file (when there is one) before it counts."""
 
-    def __init__(self, entries: Iterable[Crazyflie] = (), path: str | Path | None = None) -> None:
+    def __init__(self, entries: Iterable[Crazyflie] = (), path: str | Path | None = None,
+                 slot_count: int | None = None) -> None:
         self.path = Path(path) if path is not None else None
+        self.slot_count = slot_count   # the room's TWR time slots (None: the stations' own settings)
         self._lock = threading.RLock()
         self._by_address: dict[str, Crazyflie] = {}
         for e in entries:
@@ -114,7 +136,27 @@ class Registry:
         clash = self.find(e.name)
         if clash is not None:
             raise RegistryError(f"name {e.name} is taken by radio address {clash.address}")
+        self._check_slot(e)
         self._by_address[e.address] = e
+
+    def slot_of(self, e: Crazyflie) -> int | None:
+        """The TWR time slot `e` ranges in, as its deck will take it; None without slots."""
+        if not self.slot_count:
+            return None
+        return e.slot if e.slot is not None else int(e.address[-2:], 16) % self.slot_count
+
+    def _check_slot(self, e: Crazyflie, replacing: Crazyflie | None = None) -> None:
+        if e.slot is not None and not self.slot_count:
+            raise RegistryError(f"{e.name}: slot {e.slot} needs the registry's slot count (slots: N)")
+        if e.slot is not None and self.slot_count and e.slot >= self.slot_count:
+            raise RegistryError(f"{e.name}: slot {e.slot} is not one of the {self.slot_count} slots")
+        mine = self.slot_of(e)
+        if mine is None:
+            return
+        for other in self._by_address.values():
+            if other is not replacing and other.address != e.address and self.slot_of(other) == mine:
+                raise RegistryError(f"{e.name} and {other.name} would range in the same time slot {mine} of "
+                                    f"{self.slot_count} and collide: give one of them another `slot:`")
 
     @classmethod
     def load(cls, path: str | Path) -> Registry:
@@ -124,12 +166,12 @@ class Registry:
         except InputFileError as e:
             raise RegistryError(str(e)) from None
         data = data or {}
-        if not isinstance(data, dict) or set(data) - {"crazyflies"}:
-            raise RegistryError(f"{p}: expected one key, crazyflies: {{ADDRESS: {{name: ..., ...}}}}")
+        if not isinstance(data, dict) or set(data) - set(_FILE_KEYS):
+            raise RegistryError(f"{p}: expected crazyflies: {{ADDRESS: {{name: ..., ...}}}} (and optionally slots: N)")
         table = data.get("crazyflies") or {}
         if not isinstance(table, dict):
             raise RegistryError(f"{p}: crazyflies: expected a mapping of radio address to entry")
-        reg = cls((), p)
+        reg = cls((), p, check_slot_count(data.get("slots"), f"{p}: slots"))
         for addr, d in table.items():
             # YAML reads an all-digit address as a number: take it back as written
             entry = parse_entry(f"{addr:010d}" if isinstance(addr, int) else addr, d, f"{p}: crazyflies.{addr}")
@@ -149,9 +191,14 @@ class Registry:
                 d["student"] = e.student
             if e.area is not None:
                 d["area"] = e.area.to_mapping()
+            if e.slot is not None:
+                d["slot"] = e.slot
             table[e.address] = d
+        data: dict[str, Any] = {"crazyflies": table}
+        if self.slot_count is not None:
+            data["slots"] = self.slot_count
         text = "# uwbloc classroom registry: Crazyflies by radio address (docs/classroom.md)\n" + \
-            yaml.safe_dump({"crazyflies": table}, sort_keys=True, default_flow_style=None)
+            yaml.safe_dump(data, sort_keys=True, default_flow_style=None)
         write_private(self.path, text)
 
     def entries(self) -> list[Crazyflie]:
@@ -191,6 +238,7 @@ class Registry:
             if e is None:
                 raise RegistryError(f"no Crazyflie named {name!r} in the registry")
             new = replace(e, **changes)
+            self._check_slot(new, replacing=e)
             self._by_address[e.address] = new
             try:
                 self.save()

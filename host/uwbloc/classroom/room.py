@@ -202,6 +202,8 @@ class Room:
             "published": st.published if st is not None else None,
             "refused": st.refused if st is not None else 0,
             "anchors": {str(a): c for a, c in st.anchors.items()} if st is not None else {},
+            # the TWR time slot its deck reports ranging in ("3/4"; "" without slots)
+            "deck_slot": f"{st.slot}/{st.slots}" if st is not None and st.slots else "",
         }
 
 

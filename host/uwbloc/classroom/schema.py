@@ -285,8 +285,11 @@ class Assignment(Message):
     student: str = ""
     area: Area | None = None
     revision: int = 0
+    slots: int | None = None        # the room's TWR time slots (None: the station's own settings)
+    slot: int | None = None         # this Crazyflie's slot among them
 
-    CHECKS = {"cf": name, "address": text, "uri": text, "student": text, "area": area_box, "revision": count}
+    CHECKS = {"cf": name, "address": text, "uri": text, "student": text, "area": area_box, "revision": count,
+              "slots": optional(count), "slot": optional(count)}
 
 
 @dataclass(frozen=True)
@@ -309,11 +312,14 @@ class StationStatus(Message):
     anchors: dict[int, str] = field(default_factory=dict)  # anchor -> conditions the station sees
     refused: int = 0                # bus messages this station dropped (malformed, foreign, ...)
     message: str = ""
+    slots: int = 0                  # the TWR time slots its deck runs in (0: none), as the deck reports
+    slot: int = 0                   # its slot among them
 
     CHECKS = {"cf": name, "sent": num, "use_uwb": flag, "source": one_of(STATION_SOURCES), "fallback": flag,
               "uwb_allowed": flag, "uwb_revision": integer, "published": count, "pose_rate_hz": num,
               "mocap_age_ms": optional(num), "link": one_of(LINK_STATES), "uwb_rate_hz": num,
-              "uwb_latency_ms": optional(num), "anchors": condition_map, "refused": count, "message": text}
+              "uwb_latency_ms": optional(num), "anchors": condition_map, "refused": count, "message": text,
+              "slots": count, "slot": count}
 
 
 @dataclass(frozen=True)

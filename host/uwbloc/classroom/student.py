@@ -11,6 +11,7 @@ A controller in the same process takes poses with `on_pose(callback)` or `poses(
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -18,6 +19,9 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
+
+from uwbloc.configfile import ConfigError
+from uwbloc.pipeline.slots import check_slots
 
 from . import keys
 from .bus import Bus, BusConfig, BusError, ServiceError
@@ -140,6 +144,7 @@ class StudentRunner:
         lat = sorted(self._uwb_latency)
         with self._lock:
             conditions = {a: ",".join(sorted(c)) for a, c in self._anchor_conditions.items() if c}
+            slots, slot = self.pipeline.deck_slot if self.pipeline is not None else (0, 0)
         return StationStatus(
             cf=self.cf, sent=time.time(), use_uwb=self.server.use_uwb, source=st.source, fallback=st.fallback,
             uwb_allowed=self.server.uwb_allowed,
@@ -149,7 +154,8 @@ class StudentRunner:
             uwb_rate_hz=round(self._uwb_rate.hz(now), 2),
             uwb_latency_ms=round(lat[len(lat) // 2] * 1e3, 2) if lat else None,
             anchors=conditions, refused=self.refused.total, message=st.reason if st.source != "none"
-            else st.reason + ("" if self._link_state[0] == "ok" else f" ({self._link_state[1]})"))
+            else st.reason + ("" if self._link_state[0] == "ok" else f" ({self._link_state[1]})"),
+            slots=slots, slot=slot)
 
     # --- bus inputs (Zenoh's threads)
     def _decode(self, cls: type[Message], payload: bytes, key: str) -> Any:
@@ -192,6 +198,8 @@ class StudentRunner:
             return
         self.assignment = a
         self.server.set_area(a.area)
+        if a.slots is not None:
+            self._use_slots(a.slots, a.slot, key)
         if self.pipeline is None and self._uri is None:
             self._start_pipeline(a.uri)
 
@@ -213,6 +221,23 @@ class StudentRunner:
         status = self.status()
         self._status_pub.put(status.encode())
         return status.encode()
+
+    def _use_slots(self, slots: int, slot: int | None, key: str) -> None:
+        """The registry's TWR time slot for this Crazyflie (docs/classroom.md, the registry)."""
+        try:
+            slots_checked, slot = check_slots(slots, slot, "assignment ")
+        except ConfigError as e:
+            self.refused.add("invalid", f"{key}: {e}")
+            return
+        n = slots_checked or 0
+        with self._lock:
+            if (self._settings.slot_count, self._settings.slot) == (n, slot):
+                return
+            self._settings = dataclasses.replace(self._settings, slot_count=n, slot=slot)
+            if self.pipeline is not None:
+                self.pipeline.set_slots(n, slot)
+        where = "no time slots" if n == 0 else f"time slot {'by radio address' if slot is None else slot} of {n}"
+        self._note(f"the registry puts this Crazyflie in {where}")
 
     # --- the pipeline (its thread)
     def _start_pipeline(self, uri: str) -> None:

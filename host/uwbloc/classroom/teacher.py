@@ -27,7 +27,7 @@ from .calibration import SelfLocalization
 from .credentials import TeacherSecrets, load_or_create, same_secret
 from .meters import Refusals
 from .mocap import MocapFrame, MocapRelay, MocapSource
-from .registry import Registry
+from .registry import Registry, RegistryError
 from .room import Room
 from .schema import (AnchorEvent, Assignment, Message, MessageError, MocapPose, SelectRequest, StationPose,
                      StationStatus, UwbState)
@@ -171,7 +171,8 @@ class Teacher:
         e = self.registry.get(name)
         pub = self._assign_pubs.get(name)
         if pub is not None:
-            pub.put(Assignment(e.name, e.address, e.uri, e.student, e.area, int(time.time() * 1000)).encode())
+            pub.put(Assignment(e.name, e.address, e.uri, e.student, e.area, int(time.time() * 1000),
+                               self.registry.slot_count, self.registry.slot_of(e)).encode())
 
     # --- what the dashboard shows
     def snapshot(self) -> dict[str, Any]:
@@ -183,6 +184,9 @@ class Teacher:
         areas = {e.name: e.area.to_mapping() if e.area is not None else None for e in entries}
         students = {e.name: e.student for e in entries}
         room = self.room.snapshot(areas, students)
+        for e in entries:  # the slot the registry assigns, beside the one the deck reports
+            if e.name in room["students"]:
+                room["students"][e.name]["slot"] = self.registry.slot_of(e)
         health = self.relay.health() if self.relay is not None else None
         return {
             "v": keys.VERSION,
@@ -252,6 +256,18 @@ class Teacher:
         if self.registry.find(cf) is None:
             raise TeacherError(f"no Crazyflie named {cf!r} in the registry", 404)
         self.registry.update(cf, area=area)
+        self._publish_assignment(cf)
+
+    def set_slot(self, cf: str, slot: int | None) -> None:
+        """Put `cf` in TWR time slot `slot` of the registry's slots (None: its radio address's);
+        its station moves its deck there without a restart. Refused (409) when it would share a
+        slot or the registry has no slot count."""
+        if self.registry.find(cf) is None:
+            raise TeacherError(f"no Crazyflie named {cf!r} in the registry", 404)
+        try:
+            self.registry.update(cf, slot=slot)
+        except RegistryError as e:
+            raise TeacherError(str(e), 409) from None
         self._publish_assignment(cf)
 
     def select(self, cf: str, use_uwb: bool) -> StationStatus:

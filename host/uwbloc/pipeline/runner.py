@@ -17,6 +17,7 @@ modified by the pipeline afterwards: they may be kept.
 """
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from collections import deque
@@ -80,6 +81,7 @@ class HostPipeline(PipelineLoop[PollResult]):
         self._restored = 0
         self._anchors_lock = threading.Lock()
         self._next_anchors: AnchorSet | None = None
+        self._next_slots: tuple[int, int | None] | None = None
         self._earlier_corrections: dict[int, int] = {}  # eq. 5.2 counts of the localizers replaced
 
     # --- observers (on_pose, on_batch: PipelineLoop's)
@@ -114,9 +116,20 @@ class HostPipeline(PipelineLoop[PollResult]):
         with self._anchors_lock:
             self._next_anchors = anchors
 
+    def set_slots(self, slot_count: int, slot: int | None) -> None:
+        """Range in TWR time slot `slot` of `slot_count` from the next poll on (None: the radio
+        address's), as the classroom registry assigns it; thread-safe like set_anchors."""
+        with self._anchors_lock:
+            self._next_slots = (slot_count, slot)
+
     def _switch_anchors(self) -> None:
         with self._anchors_lock:
             anchors, self._next_anchors = self._next_anchors, None
+            slots, self._next_slots = self._next_slots, None
+        if slots is not None and slots != (self.settings.slot_count, self.settings.slot):
+            self.settings = dataclasses.replace(self.settings, slot_count=slots[0], slot=slots[1])
+            if self._started and anchors is None:
+                self._configure()
         if anchors is None:
             return
         self._earlier_corrections = self._corrections()

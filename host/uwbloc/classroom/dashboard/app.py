@@ -10,6 +10,7 @@
     POST /api/offset     {"x": dx, "y": dy, "z": dz} (any of them)     teacher token
     POST /api/mirror                                                   teacher token
     POST /api/area       {"cf": name, "min": [x,y,z], "max": [x,y,z]} or {"cf": name, "area": null}
+    POST /api/slot       {"cf": name, "slot": n | null}  TWR time slot (null: by radio address)  teacher token
     POST /api/students/<cf>/use_uwb  {"use_uwb": true|false}           the station's key or the token
 
 Write calls carry `Authorization: Bearer <secret>`. A request with a wrong or missing secret, a
@@ -60,6 +61,7 @@ class TeacherApi(Protocol):
     def apply_offset(self, offset: tuple[float, float, float]) -> Any: ...
     def mirror(self) -> Any: ...
     def set_area(self, cf: str, area: Area | None) -> None: ...
+    def set_slot(self, cf: str, slot: int | None) -> None: ...
     def select(self, cf: str, use_uwb: bool) -> Any: ...
 
 
@@ -242,6 +244,17 @@ def create_app(teacher: TeacherApi) -> Starlette:
         await run_in_threadpool(teacher.set_area, d["cf"], area)
         return {}
 
+    @write()
+    async def api_slot(request: Request) -> dict[str, Any]:
+        d = await _json_object(request, {"cf", "slot"}, {"cf", "slot"})
+        slot = d["slot"]
+        if not isinstance(d["cf"], str):
+            raise Refused(400, "http_malformed", "cf: a Crazyflie's name")
+        if slot is not None and (isinstance(slot, bool) or not isinstance(slot, int) or slot < 0):
+            raise Refused(400, "http_malformed", "slot: a time slot number, or null for the radio address's")
+        await run_in_threadpool(teacher.set_slot, d["cf"], slot)
+        return {}
+
     @write(check="station")
     async def api_use_uwb(request: Request) -> dict[str, Any]:
         d = await _json_object(request, {"use_uwb"}, {"use_uwb"})
@@ -274,6 +287,7 @@ def create_app(teacher: TeacherApi) -> Starlette:
         Route("/api/offset", api_offset, methods=["POST"]),
         Route("/api/mirror", api_mirror, methods=["POST"]),
         Route("/api/area", api_area, methods=["POST"]),
+        Route("/api/slot", api_slot, methods=["POST"]),
         Route("/api/students/{cf}/use_uwb", api_use_uwb, methods=["POST"]),
         WebSocketRoute("/ws", ws_state),
         Mount("/static", app=StaticFiles(directory=str(_static())), name="static"),
