@@ -30,6 +30,7 @@ from uwbloc.link.transport import LinkError, Transport
 from uwbloc.pipeline.deck_config import PollError
 from uwbloc.pipeline.pose import Pose
 from uwbloc.pipeline.runner import HostPipeline, HostSettings
+from uwbloc.pipeline.slots import check_slots
 
 from .localisation import UwbPose
 
@@ -46,6 +47,12 @@ class AnchorStatus:
     kind: str             # dead | failing | biased | implausible | recovered
     condition: str | None  # for "recovered": the condition that cleared
     message: str
+
+
+def check_slot_assignment(slots: int, slot: int | None) -> tuple[int, int | None]:
+    """An assignment's (slot count, slot) as the deck takes them; ConfigError when impossible."""
+    n, slot = check_slots(slots, slot, "assignment ")
+    return n or 0, slot
 
 
 class PipelineLink:

@@ -21,14 +21,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from uwbloc.configfile import ConfigError
-from uwbloc.pipeline.slots import check_slots
 
 from . import keys
 from .bus import Bus, BusConfig, BusError, ServiceError
 from .fanout import Fanout
 from .localisation import LocalisationServer, SourceState, UwbPose
 from .meters import RateMeter, Refusals
-from .pipeline_link import AnchorStatus, PipelineLink
+from .pipeline_link import AnchorStatus, PipelineLink, check_slot_assignment
 from .schema import (AnchorEvent, Assignment, Message, MessageError, MocapPose, SelectRequest, StationPose,
                      StationStatus, UwbState)
 from .uwb_manager import anchor_set
@@ -225,11 +224,10 @@ class StudentRunner:
     def _use_slots(self, slots: int, slot: int | None, key: str) -> None:
         """The registry's TWR time slot for this Crazyflie (docs/classroom.md, the registry)."""
         try:
-            slots_checked, slot = check_slots(slots, slot, "assignment ")
+            n, slot = check_slot_assignment(slots, slot)
         except ConfigError as e:
             self.refused.add("invalid", f"{key}: {e}")
             return
-        n = slots_checked or 0
         with self._lock:
             if (self._settings.slot_count, self._settings.slot) == (n, slot):
                 return
