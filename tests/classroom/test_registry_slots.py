@@ -48,3 +48,33 @@ def test_the_registry_slot_reaches_the_deck_and_moves_it(tmp_path: Path) -> None
         if student is not None:
             student.close()
         teacher.stop()
+
+
+def test_extpos_hands_the_ok_poses_to_the_onboard_estimator(tmp_path: Path) -> None:
+    """student --extpos: every pose safe to fly on also goes to the Crazyflie as external
+    position (cflib extpos); the simulated Crazyflie receives it after the link's latency."""
+    teacher = make_teacher(tmp_path).start()
+    student = None
+    made = []
+
+    def transport(uri: str):  # type: ignore[no-untyped-def]
+        made.append(sim_transport(None, None))
+        return made[-1]
+    try:
+        teacher.manager.load_anchors(load_scenario(None).anchors)
+        teacher.set_uwb_allowed(True)
+        bus = BusConfig(mode="client", connect=teacher.config.listen, user="cf1",
+                        password=teacher.secrets.station_keys["cf1"], open_wait_s=10.0)
+        student = StudentRunner(StudentConfig("cf1", bus, use_uwb=True, extpos=True), transport,
+                                load_scenario(None).host).start()
+        assert wait_until(lambda: bool(made) and made[0].crazyflie.external_positions > 50, 40.0) is not None, \
+            student.status()
+        cf = made[0].crazyflie
+        t, p = cf.last_external_position
+        truth = cf.truth(t)[0]
+        assert max(abs(a - b) for a, b in zip(p, truth)) < 0.5, (p, truth)
+        assert student.status().extpos_sent >= cf.external_positions
+    finally:
+        if student is not None:
+            student.close()
+        teacher.stop()

@@ -42,3 +42,19 @@ def test_arena_ranges_in_real_time_behind_udp(transports: Make) -> None:
         assert first is not None and later is not None
         assert later.values["uwbloc.rangings"] > first.values["uwbloc.rangings"]
         assert later.values["uwbloc.rate"] > 10  # successful rangings per second
+
+
+def test_an_external_position_through_cflib_reaches_the_simulated_crazyflie(transports: Make) -> None:
+    """CflibTransport.send_external_position is cflib's extpos: the server decodes the
+    localization port's packet and the arena's Crazyflie receives the position."""
+    arena = Arena(load_scenario(None).arena)
+    with serve_arena(arena, port=0) as server:
+        t = transports(server.uri)
+        t.open()
+        t.send_external_position((1.25, -0.5, 0.75))
+        deadline = time.monotonic() + 2.0
+        while arena.crazyflie.external_positions == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert arena.crazyflie.external_positions == 1
+        assert arena.crazyflie.last_external_position is not None
+        assert arena.crazyflie.last_external_position[1] == (1.25, -0.5, 0.75)  # exact in float32

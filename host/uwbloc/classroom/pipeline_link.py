@@ -72,6 +72,8 @@ class PipelineLink:
         self._stop = False
         self.poses = 0
         self.ok_poses = 0
+        self.extpos_sent = 0      # external positions handed to the Crazyflie (send_external_position)
+        self.extpos_dropped = 0
         self._thread = threading.Thread(target=self._run, name="host pipeline", daemon=True)
         self._thread.start()
 
@@ -88,6 +90,20 @@ class PipelineLink:
             if anchors is not None and self._pipeline is not None:
                 self._pipeline.set_anchors(anchors)
             self._cv.notify_all()
+
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        """The pose to the Crazyflie's onboard estimator while the link is up; counted (sent,
+        and not sent because the link was down)."""
+        pipeline = self._pipeline
+        if pipeline is None or not pipeline.started:
+            self.extpos_dropped += 1
+            return
+        try:
+            self._transport.send_external_position(position)
+        except LinkError:
+            self.extpos_dropped += 1
+            return
+        self.extpos_sent += 1
 
     @property
     def deck_slot(self) -> tuple[int, int]:

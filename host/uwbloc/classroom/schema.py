@@ -314,12 +314,13 @@ class StationStatus(Message):
     message: str = ""
     slots: int = 0                  # the TWR time slots its deck runs in (0: none), as the deck reports
     slot: int = 0                   # its slot among them
+    extpos_sent: int = 0            # poses handed to the Crazyflie's onboard estimator (student --extpos)
 
     CHECKS = {"cf": name, "sent": num, "use_uwb": flag, "source": one_of(STATION_SOURCES), "fallback": flag,
               "uwb_allowed": flag, "uwb_revision": integer, "published": count, "pose_rate_hz": num,
               "mocap_age_ms": optional(num), "link": one_of(LINK_STATES), "uwb_rate_hz": num,
               "uwb_latency_ms": optional(num), "anchors": condition_map, "refused": count, "message": text,
-              "slots": count, "slot": count}
+              "slots": count, "slot": count, "extpos_sent": count}
 
 
 @dataclass(frozen=True)

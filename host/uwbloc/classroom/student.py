@@ -45,6 +45,7 @@ class StudentConfig:
     cf: str
     bus: BusConfig
     use_uwb: bool = False
+    extpos: bool = False      # also hand every `ok` pose to the Crazyflie's onboard estimator (cflib extpos)
 
 
 TransportFactory = Callable[[str], Any]  # uri -> an unopened Transport
@@ -144,6 +145,7 @@ class StudentRunner:
         with self._lock:
             conditions = {a: ",".join(sorted(c)) for a, c in self._anchor_conditions.items() if c}
             slots, slot = self.pipeline.deck_slot if self.pipeline is not None else (0, 0)
+            extpos = self.pipeline.extpos_sent if self.pipeline is not None else 0
         return StationStatus(
             cf=self.cf, sent=time.time(), use_uwb=self.server.use_uwb, source=st.source, fallback=st.fallback,
             uwb_allowed=self.server.uwb_allowed,
@@ -154,7 +156,7 @@ class StudentRunner:
             uwb_latency_ms=round(lat[len(lat) // 2] * 1e3, 2) if lat else None,
             anchors=conditions, refused=self.refused.total, message=st.reason if st.source != "none"
             else st.reason + ("" if self._link_state[0] == "ok" else f" ({self._link_state[1]})"),
-            slots=slots, slot=slot)
+            slots=slots, slot=slot, extpos_sent=extpos)
 
     # --- bus inputs (Zenoh's threads)
     def _decode(self, cls: type[Message], payload: bytes, key: str) -> Any:
@@ -274,6 +276,9 @@ class StudentRunner:
             return
         self._pose_pub.put(pose.encode())
         self.published += 1
+        if self.config.extpos and pose.status == "ok" and self.pipeline is not None:
+            # only poses safe to fly on: a doubtful one must not steer the onboard estimator
+            self.pipeline.send_external_position(pose.position)
         self._pose_rate.add(time.monotonic())
         self._fanout.publish(pose)
 

@@ -35,6 +35,9 @@ def add_parser(sub: Any) -> None:
                    help="the station's key file (the teacher's stations/NAME.key, mode 0600)")
     p.add_argument("--uri", metavar="URI", help="the Crazyflie's link (default: the registry's): sim://, radio://..., udp://...")
     p.add_argument("--use-uwb", action="store_true", help="select UWB (used while the teacher allows it)")
+    p.add_argument("--extpos", action="store_true",
+                   help="also send every pose safe to fly on to the Crazyflie's onboard estimator as external "
+                        "position (cflib extpos), for controllers that run onboard")
     p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section)")
     p.add_argument("--scenario", metavar="FILE", help="sim:// only: the simulated arena (default: embedded)")
     p.add_argument("--sim-epoch", type=float, metavar="S",
@@ -96,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
     # a station waits for its teacher as long as it takes (Ctrl-C stops it)
     bus = BusConfig(mode="client", connect=(args.teacher,) if args.teacher else (), scouting=args.scouting,
                     user=args.cf, password=password, open_wait_s=None)
-    runner = StudentRunner(StudentConfig(args.cf, bus, use_uwb=args.use_uwb), _transport_factory(args), settings,
+    station = StudentConfig(args.cf, bus, use_uwb=args.use_uwb, extpos=args.extpos)
+    runner = StudentRunner(station, _transport_factory(args), settings,
                            uri=args.uri)
     wall0 = time.monotonic()
     interrupted = False

@@ -193,6 +193,10 @@ class CflibTransport(Transport):
             raise LinkError(f"{self.uri}: not connected")
         return self._conn.cf
 
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        # cflib's own extpos: the localization port's packet the firmware's estimator takes
+        self._alive().cf.extpos.send_extpos(*position)
+
     # --- connection
 
     def open(self) -> None:
@@ -449,6 +453,9 @@ class ReconnectingTransport(Transport):
         except LinkError as e:
             self._recover(str(e))
         return self.inner.request(packet, timeout_s, accept)
+
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        self.inner.send_external_position(position)  # a lost link is the next request's to recover
 
     def _emit(self, kind: str, attempt: int, t0: float, message: str) -> None:
         ev = LinkEvent(kind, attempt, time.monotonic() - t0, message)

@@ -52,6 +52,11 @@ class Transport(ABC):
     def clock(self) -> Clock:
         """The clock this link lives in."""
 
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        """Hand a position (m, the room's frame) to the Crazyflie's onboard estimator, as cflib's
+        extpos does, without waiting for an answer. Raises LinkError where the link cannot."""
+        raise LinkError(f"{self.uri}: this link cannot send an external position")
+
     @property
     def restored_connections(self) -> int:
         """How many times the link came back after it was lost (0 for a link that never does)."""

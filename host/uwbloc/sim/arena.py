@@ -123,6 +123,9 @@ class SimCrazyflie:
         self.keep_rangings = True  # long runs turn this off and watch on_ranging instead (memory)
         self.on_ranging: Callable[[Ranging], None] | None = None
         self._seq = 0
+        # external positions (cflib extpos) the host sent: what the onboard estimator would fuse
+        self.external_positions = 0
+        self.last_external_position: tuple[float, tuple[float, ...]] | None = None  # (arena time, xyz)
 
     def _log_ranging(self) -> None:
         # The radio's frame filter is off (dw1000.h): a tag listening for the slot schedule
@@ -137,6 +140,11 @@ class SimCrazyflie:
                 self.rangings.append(r)
             if self.on_ranging is not None:
                 self.on_ranging(r)
+
+    def receive_external_position(self, position: tuple[float, ...]) -> None:
+        if self.node.powered:
+            self.external_positions += 1
+            self.last_external_position = (self.arena.loop.now, position)
 
     def handle_app(self, request: bytes) -> bytes:
         t = self.arena.loop.now

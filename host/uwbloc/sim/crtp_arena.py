@@ -62,4 +62,5 @@ def serve_arena(arena: Arena, port: int = DEFAULT_PORT, *, host: str = "127.0.0.
     rt = RealtimeArena(arena)
     plugin = arena_plugin(rt)
     return CrtpUdpServer(plugin.handler, plugin.log_vars, plugin.params, port=port, host=host,
-                         clock=rt.clock, tick=rt.advance)
+                         clock=rt.clock, tick=rt.advance,
+                         on_external_position=arena.crazyflie.receive_external_position)

@@ -12,8 +12,9 @@ What cflib asks while connecting, and the answers it gets here (the firmware's):
   log 5           reset, TOC info/items (V2), blocks create/append/start/stop/delete, data every period
   memory 4        number of memories -> 0
   param 2         TOC info/items, read, write, misc
-Everything else (setpoints, localization, console) is received and ignored, as a grounded
-Crazyflie without those modules would.
+  localization 6  ch 0 external position (cflib extpos: x, y, z as three float32) -> on_external_position
+Everything else (setpoints, the other localization packets, console) is received and ignored, as
+a grounded Crazyflie without those modules would.
 
 The handler, log getters and param setters all run on the server thread, one call at a time,
 in wall-clock time: handler(request, now_s) with now_s = clock() when the request arrived.
@@ -40,7 +41,9 @@ from .crtp_toc import Getter, LogVar, ParamVar, log_vars_from
 
 log = logging.getLogger("uwbloc.sim.crtp")
 
-PORT_PARAM, PORT_MEM, PORT_LOG, PORT_PLATFORM, PORT_LINK = 2, 4, 5, 13, 15
+PORT_PARAM, PORT_MEM, PORT_LOG, PORT_LOCALIZATION, PORT_PLATFORM, PORT_LINK = 2, 4, 5, 6, 13, 15
+LOC_POSITION = 0
+_EXTPOS = struct.Struct("<fff")
 PLATFORM_COMMAND, PLATFORM_VERSION, PLATFORM_APP = 0, 1, 2
 VERSION_PROTOCOL, VERSION_FIRMWARE, VERSION_DEVICE_TYPE = 0, 1, 2
 LINK_ECHO, LINK_SOURCE, LINK_SINK = 0, 1, 2
@@ -111,7 +114,8 @@ class CrtpUdpServer:
                  log_vars: Mapping[str, Getter] | Iterable[LogVar] = (),
                  params: Iterable[ParamVar] = (), *, port: int = DEFAULT_PORT, host: str = "127.0.0.1",
                  clock: Callable[[], float] = time.monotonic, identity: Identity = Identity(),
-                 client_timeout_s: float = 10.0, tick: Callable[[float], None] | None = None) -> None:
+                 client_timeout_s: float = 10.0, tick: Callable[[float], None] | None = None,
+                 on_external_position: Callable[[tuple[float, float, float]], None] | None = None) -> None:
         """client_timeout_s: a client silent this long is forgotten (its log blocks stop) once
         another client shows up; cflib gives no goodbye over UDP. tick(now_s), if given, runs on
         the server thread before each packet is handled and each log sample taken, and at least
@@ -124,6 +128,7 @@ class CrtpUdpServer:
         self._identity = identity
         self._client_timeout_s = client_timeout_s
         self._tick = tick
+        self._on_external_position = on_external_position
         self._clients: dict[tuple[str, int], _Client] = {}
         self._sock: socket.socket | None = None
         self._thread: threading.Thread | None = None
@@ -287,6 +292,10 @@ class CrtpUdpServer:
             reply = self._params.handle(client.param, channel, payload)
         elif port == PORT_MEM:
             reply = self._memory(channel, payload)
+        elif (port == PORT_LOCALIZATION and channel == LOC_POSITION and len(payload) == _EXTPOS.size
+              and self._on_external_position is not None):
+            self._on_external_position(_EXTPOS.unpack(bytes(payload)))
+            return
         if reply is None:
             self.stats.ignored += 1
             return

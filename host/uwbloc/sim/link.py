@@ -86,6 +86,13 @@ class SimTransport(Transport):
         if self._reply is None and (self._accept is None or self._accept(reply)):
             self._reply = reply
 
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        if not self._open:
+            raise LinkError("sim:// link is not open")
+        if not self._lose():  # the radio link's latency and loss, as for app packets
+            self.arena.loop.at(self.arena.now + self._delay(), self.crazyflie.receive_external_position,
+                               tuple(float(v) for v in position))
+
     def request(self, packet: bytes, timeout_s: float,
                 accept: Callable[[bytes], bool] | None = None) -> bytes | None:
         if not self._open:
