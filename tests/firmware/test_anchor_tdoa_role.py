@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from uwbloc.core.engines import TagSettings, tag_config
 from uwbloc.protocol import (PROTO_VERSION, TDOA_PER_PAGE, AppConfig, AppConfigSet, AppPoll, AppTdoa, PollKind,
                              TagMode, anchor_address, decode_app, tag_address)
 
+from .board_loop import run_boards, ticks
 from .dw1000_harness import PRELUDE, Bus
 from .dw1000_model import TICK_HZ, TS_MASK, Air, Dw1000Model
 
@@ -97,37 +99,15 @@ class Node:
     irq_due: int | None = None
     serviced_busy: list[float] = field(default_factory=list)  # bus.spi_busy_us as each IRQ's service starts
 
+    def deliver(self, event: int, now_us: int) -> None:
+        self.deadline = self.on_event(event, now_us)  # type: ignore[operator]
 
-def run(air: Air, nodes: list[Node], until_us: float, every: tuple[float, object] | None = None) -> None:
-    """The boards' event loops interleaved on the air's clock (as test_dw1000_ranging.run), with
-    `every` = (period_us, fn) a host poll between events."""
-    never = 2**64 - 1
-    ticks = lambda us: math.ceil(us * TICK_HZ / 1_000_000)  # noqa: E731
-    end = ticks(until_us)
-    next_poll = air.now + ticks(every[0]) if every else None
-    while True:
-        for n in nodes:
-            if n.bus.model.irq_line and n.irq_due is None:
-                n.irq_due = air.now + ticks(IRQ_LATENCY_US)
-        times = [t for t in [air.next_event(), next_poll] + [n.irq_due for n in nodes] +
-                 [ticks(n.deadline) for n in nodes if n.deadline != never] if t is not None]
-        t = min(times, default=end)
-        if t > end:
-            air.run_until(end)
-            return
-        air.run_until(t)
-        for n in nodes:
-            if n.irq_due is not None and n.irq_due <= air.now:
-                n.irq_due = None
-                n.serviced_busy.append(n.bus.spi_busy_us)
-                for ev in n.bus.irq():
-                    n.deadline = n.on_event(ev, air.now_us())  # type: ignore[operator]
-            if n.deadline != never and ticks(n.deadline) <= air.now:
-                n.deadline = never
-                n.deadline = n.on_event(1, air.now_us())  # type: ignore[operator]  # RADIO_EVENT_TIMEOUT
-        if next_poll is not None and next_poll <= air.now and every is not None:
-            every[1]()  # type: ignore[operator]
-            next_poll += ticks(every[0])
+
+def run(air: Air, nodes: list[Node], until_us: float,
+        every: tuple[float, Callable[[], None]] | None = None) -> None:
+    """The boards' event loops on the air's clock, `every` = (period_us, fn) a host poll between events."""
+    run_boards(air, nodes, ticks(until_us), irq_latency_us=IRQ_LATENCY_US, timeout_event=1,  # RADIO_EVENT_TIMEOUT
+               every=every, on_irq=lambda n: n.serviced_busy.append(n.bus.spi_busy_us))  # type: ignore[attr-defined]
 
 
 def _room(station, core):  # type: ignore[no-untyped-def]

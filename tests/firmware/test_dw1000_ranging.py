@@ -3,10 +3,10 @@ each on its own DW1000 driver instance, each driver on its own register model, t
 joined by the model's air. Nothing is Python but the chips and the propagation."""
 from __future__ import annotations
 
-import math
 
 import pytest
 
+from .board_loop import run_boards, ticks
 from .dw1000_model import C_AIR, TICK_HZ
 
 from uwbloc.protocol import anchor_address, tag_address
@@ -53,30 +53,10 @@ def run(nodes: list[Node], duration_us: float) -> None:
     """The platforms' event loops, interleaved in simulated time."""
     air = nodes[0].bus.model.air
     lib = nodes[0].lib
-    never = lib.UWBLOC_NEVER
-    to_ticks = lambda us: math.ceil(us * TICK_HZ / 1_000_000)  # noqa: E731
     for n in nodes:
         n.deliver(lib.RADIO_EVENT_INIT, air.now_us())
-    end = air.now + to_ticks(duration_us)
-    while True:
-        for n in nodes:
-            if n.bus.model.irq_line and n.irq_due is None:
-                n.irq_due = air.now + to_ticks(IRQ_LATENCY_US)
-        times = [t for t in [air.next_event()] + [n.irq_due for n in nodes] +
-                 [to_ticks(n.deadline) for n in nodes if n.deadline != never] if t is not None]
-        t = min(times, default=end)
-        if t > end:
-            air.run_until(end)
-            return
-        air.run_until(t)
-        for n in nodes:
-            if n.irq_due is not None and n.irq_due <= air.now:
-                n.irq_due = None
-                for ev in n.bus.irq():
-                    n.deliver(ev, air.now_us())
-            if n.deadline != never and to_ticks(n.deadline) <= air.now:
-                n.deadline = never
-                n.deliver(lib.RADIO_EVENT_TIMEOUT, air.now_us())
+    run_boards(air, nodes, air.now + ticks(duration_us), irq_latency_us=IRQ_LATENCY_US,
+               timeout_event=lib.RADIO_EVENT_TIMEOUT)
 
 
 @pytest.fixture
