@@ -77,6 +77,15 @@ def test_a_short_slow_session_keeps_to_what_it_can_tell() -> None:
     assert np.mean([len(f.bias.terms) for f in cal.anchors.values()]) < 3.0
 
 
+def test_a_crazyflie_that_never_moved_gives_constants() -> None:
+    # a session on the take-off pad: every angle term is constant, only the constant can be told
+    s = session(SynthConfig(duration_s=8.0, speed=0.0, seed=5, nlos_enter_hz=0.0))
+    cal = _fit(s)
+    for a, f in cal.anchors.items():
+        assert set(f.bias.terms) == {"const_m"}, (a, f.bias.terms)
+        assert np.isfinite(cal.predicted_m).all()
+
+
 def test_a_constant_bias_gives_constants() -> None:
     s = session(SynthConfig(duration_s=20.0, seed=5, pattern_m=0.0))
     cal = _fit(s)

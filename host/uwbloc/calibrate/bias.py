@@ -190,6 +190,9 @@ class _Standardized:
         self.mean = x.mean(axis=0)
         self.std = x.std(axis=0)
         self.mean[0], self.std[0] = 0.0, 1.0
+        # a term the session never varies (a Crazyflie that sat still) is a column of zeros, not 0/0:
+        # the ridge keeps its coefficient at nothing and the constant takes what the data tells
+        self.std[self.std < 1e-9] = 1.0
 
     def __call__(self, x: np.ndarray, cols: list[int]) -> np.ndarray:
         return (x[:, cols] - self.mean[cols]) / self.std[cols]
