@@ -56,4 +56,4 @@ def test_the_package_says_it_is_typed() -> None:
     from importlib import resources
 
     assert resources.files("uwbloc").joinpath("py.typed").is_file()
-    assert 'uwbloc = ["data/*.yaml", "py.typed"]' in (ROOT / "pyproject.toml").read_text()  # and it ships
+    assert 'uwbloc = ["data/*.yaml", "py.typed",' in (ROOT / "pyproject.toml").read_text()  # and it ships

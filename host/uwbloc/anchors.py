@@ -20,17 +20,21 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from uwbloc.fileio import write_text_atomic
+from uwbloc.inputs import InputFileError, load_yaml, read_text, yaml_float
 from uwbloc.protocol import ID_MAX, MAX_ANCHORS
 from uwbloc.range_bias import AnchorBias, RangeBiasError, RangeBiasModel
 
 MIN_ANCHORS = 4  # 3 unknowns plus one for redundancy (and what cfclient's LPS needs)
+#: Anchors stand in a room or a hall: a coordinate beyond this is a typo or millimetres.
+MAX_COORDINATE_M = 1000.0
 _COORDS = ("x", "y", "z")
 _RANGE_BIAS = "range_bias"
 # Relative spread below which a direction counts as collapsed (coplanar / collinear anchors).
 _FLAT_TOLERANCE = 1e-3
+# An anchor this many times farther from the rest than they span is a typo, not a room.
+_STRAY_RATIO = 20.0
 
 
 class AnchorFileError(ValueError):
@@ -112,57 +116,23 @@ class AnchorSet:
         return cls(ids, np.array([list(mapping[i]) for i in ids], dtype=float))
 
 
-class _DuplicateCheckingLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate mapping keys (PyYAML silently keeps the last one)."""
-
-
-def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    loader.flatten_mapping(node)
-    seen: dict[Any, int] = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            hash(key)
-        except TypeError:
-            raise AnchorFileError(f"line {key_node.start_mark.line + 1}: unhashable key") from None
-        if key in seen:
-            raise _DuplicateKey(key, seen[key], key_node.start_mark.line + 1)
-        seen[key] = key_node.start_mark.line + 1
-    return loader.construct_mapping(node, deep=deep)
-
-
-class _DuplicateKey(Exception):
-    def __init__(self, key: Any, first_line: int, line: int) -> None:
-        super().__init__(key, first_line, line)
-        self.key, self.first_line, self.line = key, first_line, line
-
-
-_DuplicateCheckingLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
-)
-
-
 def load_anchors(path: str | Path) -> AnchorSet:
     """Read and validate an anchors file (see the module docstring for the format)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
-        raise AnchorFileError(f"{path}: cannot read anchors file ({reason})") from None
+        text = read_text(path, "anchors file")
+    except InputFileError as e:
+        raise AnchorFileError(str(e)) from None
+    return parse_anchors_text(text, str(path))
+
+
+def parse_anchors_text(text: str, source: str = "anchors") -> AnchorSet:
+    """The text of an anchors file (e.g. uploaded to the dashboard); `source` names it in errors."""
     try:
-        data = yaml.load(text, Loader=_DuplicateCheckingLoader)
-    except _DuplicateKey as dup:
-        raise AnchorFileError(
-            f"{path}: line {dup.line}: duplicate key {dup.key!r} (first at line {dup.first_line})"
-        ) from None
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        raise AnchorFileError(f"{path}: {where}YAML syntax error: {exc.problem or exc}") from None
-    except yaml.YAMLError as exc:
-        raise AnchorFileError(f"{path}: YAML error: {str(exc).splitlines()[0]}") from None
-    return parse_anchors(data, str(path))
+        data = load_yaml(text, source)
+    except InputFileError as e:
+        raise AnchorFileError(str(e)) from None
+    return parse_anchors(data, source)
 
 
 def parse_anchors(mapping: Any, source: str = "anchors") -> AnchorSet:
@@ -194,6 +164,9 @@ def parse_anchors(mapping: Any, source: str = "anchors") -> AnchorSet:
                 raise AnchorFileError(f"{source}: anchor {key}.{c}: {v!r} is not a number")
             if not math.isfinite(v):
                 raise AnchorFileError(f"{source}: anchor {key}.{c}: {v!r} is not finite")
+            if abs(v) > MAX_COORDINATE_M:
+                raise AnchorFileError(f"{source}: anchor {key}.{c}: {v!r} m is beyond +-{MAX_COORDINATE_M:g} m "
+                                      "(positions are in metres)")
             coords.append(float(v))
         rows[key] = (coords[0], coords[1], coords[2])
     if len(rows) < MIN_ANCHORS:
@@ -215,20 +188,31 @@ def _range_bias(biases: dict[int, Any], rows: Mapping[int, tuple[float, float, f
 
 def save_anchors(path: str | Path, anchors: AnchorSet, header: str = "") -> None:
     """Write `anchors` in cfclient's format (round-trips through `load_anchors`), atomically;
-    `header`: comment lines to put first."""
+    `header`: comment lines to put first. What `load_anchors` would refuse (a position beyond a
+    room, a range-bias term no anchor has) is refused here, with nothing written."""
     rb = anchors.range_bias
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     for a, p in sorted(zip(anchors.ids, anchors.positions)):
         bias = rb.of(a) if rb is not None else None
         extra = "" if bias is None else f", {_RANGE_BIAS}: {_flow(bias.to_mapping())}"
-        lines.append(f"{a}: {{x: {float(p[0])!r}, y: {float(p[1])!r}, z: {float(p[2])!r}{extra}}}")
-    write_text_atomic(path, "\n".join(lines) + "\n")
+        lines.append(f"{a}: {{x: {_yaml_number(p[0])}, y: {_yaml_number(p[1])}, z: {_yaml_number(p[2])}{extra}}}")
+    text = "\n".join(lines) + "\n"
+    parse_anchors(load_yaml(text, str(path)), f"{path} (not written)")
+    write_text_atomic(path, text)  # never half an anchors file
+
+
+def _yaml_number(v: float) -> str:
+    """A coordinate as YAML; a non-finite one too, for the check before writing to name it."""
+    if math.isfinite(v):
+        return yaml_float(v)
+    return ".nan" if math.isnan(v) else (".inf" if v > 0 else "-.inf")
 
 
 def _flow(mapping: Mapping[str, Any]) -> str:
-    """A flat YAML flow mapping of numbers and [lo, hi] pairs, on one line."""
+    """A flat YAML flow mapping of numbers and [lo, hi] pairs, on one line (numbers as yaml_float
+    writes them: read back alike by YAML 1.1 and 1.2)."""
     def value(v: Any) -> str:
-        return f"[{', '.join(repr(float(x)) for x in v)}]" if isinstance(v, (list, tuple)) else repr(float(v))
+        return f"[{', '.join(_yaml_number(x) for x in v)}]" if isinstance(v, (list, tuple)) else _yaml_number(v)
     return "{" + ", ".join(f"{k}: {value(v)}" for k, v in mapping.items()) + "}"
 
 
@@ -250,6 +234,19 @@ def flat_dimension(positions: np.ndarray) -> tuple[int, np.ndarray]:
     return rank, vt[-1]
 
 
+def _check_no_stray(anchors: AnchorSet) -> None:
+    """One anchor far away from all the others (a typo) makes them look flat or collinear next to
+    it; name it instead."""
+    pos = anchors.positions
+    for k, a in enumerate(anchors.ids):
+        others = np.delete(pos, k, axis=0)
+        near = float(np.min(np.linalg.norm(others - pos[k], axis=1)))
+        span = float(np.max(np.linalg.norm(others[:, None, :] - others[None, :, :], axis=2)))
+        if near > _STRAY_RATIO * max(span, 1.0):
+            raise AnchorFileError(f"anchors: anchor {a} is {near:.0f} m from the nearest other anchor, while the "
+                                  f"others lie within {span:.1f} m of each other: a typo in its position?")
+
+
 def check_geometry(anchors: AnchorSet, solve_z: bool) -> None:
     """Raise AnchorFileError if the anchors cannot fix a position.
 
@@ -262,6 +259,8 @@ def check_geometry(anchors: AnchorSet, solve_z: bool) -> None:
     pos = anchors.positions if solve_z else anchors.positions[:, :2]
     rank, normal = flat_dimension(pos if solve_z else np.c_[pos, np.zeros(len(pos))])
     ids = ", ".join(str(a) for a in anchors.ids)
+    if rank < (3 if solve_z else 2):
+        _check_no_stray(anchors)  # flat only next to one anchor far away: name that one
     if solve_z and rank < 3:
         shape = "coplanar" if rank == 2 else "collinear"
         n = ", ".join(f"{c:.2f}" for c in normal)

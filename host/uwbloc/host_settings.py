@@ -16,10 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from uwbloc.configfile import ConfigError, gt, opt, parse_dataclass, sub
+from uwbloc.configfile import ConfigError, between, opt, parse_dataclass, sub
 from uwbloc.estimate.config import LocalizerConfig, describe
+from uwbloc.inputs import InputFileError, load_yaml_file
+from uwbloc.limits import MAX_POLL_PERIOD_MS, MAX_REQUEST_TIMEOUT_MS, MIN_POLL_PERIOD_MS, MIN_REQUEST_TIMEOUT_MS
 from uwbloc.pipeline.attitude import AttitudeSettings
 from uwbloc.pipeline.poller import PollSettings
 from uwbloc.pipeline.runner import HostSettings
@@ -40,8 +40,10 @@ def _permille(v: int | None) -> str | None:
 class HostKeys:
     """The host's own keys of the `host:` section (every other key is the localizer's)."""
 
-    poll_period_ms: float = opt(15.0, "poll the distance table and the attitude this often", gt(0))
-    request_timeout_ms: float = opt(5.0, "a request not answered within this long counts as lost", gt(0))
+    poll_period_ms: float = opt(15.0, "poll the distance table and the attitude this often",
+                                between(MIN_POLL_PERIOD_MS, MAX_POLL_PERIOD_MS))
+    request_timeout_ms: float = opt(5.0, "a request not answered within this long counts as lost",
+                                    between(MIN_REQUEST_TIMEOUT_MS, MAX_REQUEST_TIMEOUT_MS))
     onboard_threshold_mm: int | None = opt(
         None, "eq. 5.2 on the deck: delta-d (mm) sent at start, 0 = off; null keeps the deck's", _u16)
     onboard_rho_permille: int | None = opt(
@@ -88,11 +90,9 @@ def read_host_section(path: str | Path) -> dict[str, Any]:
     """The `host:` mapping of a settings file, as written (validated by load_host_config)."""
     p = Path(path)
     try:
-        data = yaml.safe_load(p.read_text())
-    except OSError as e:
-        raise ConfigError(f"{p}: cannot read ({e.strerror or e})") from None
-    except yaml.YAMLError:
-        raise ConfigError(f"{p}: not valid YAML") from None
+        data = load_yaml_file(p, "host settings")
+    except InputFileError as e:
+        raise ConfigError(str(e)) from None
     if data is None:
         data = {}
     if not isinstance(data, dict) or set(data) - {"host"}:

@@ -17,6 +17,7 @@ import numpy as np
 
 from uwbloc.anchors import AnchorSet
 from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
+from uwbloc.fileio import atomic_path
 from uwbloc.link.clock import SteppedClock
 from uwbloc.link.transport import MAX_PACKET, Clock, LinkError, Transport
 from uwbloc.pipeline.pose import Pose
@@ -114,24 +115,26 @@ class Playable(Protocol):
 def play(pipeline: Playable, transport: LogTransport, out: str | Path, truth: TruthAt | None,
          progress: Callable[[float, float], None] | None) -> tuple[RunRecord, float]:
     """Run a pipeline over a log transport to its end, writing estimates to `out` and pairing
-    them with the truth; returns the record and the log's duration."""
-    sink = CsvSink(out, ("t_ms", "x_m", "y_m", "z_m"))
+    them with the truth; returns the record and the log's duration. An earlier `out` stays as it
+    was until the new one is whole."""
     record = RunRecord()
     t0 = transport.clock.now()
     duration = transport.t_end - t0
-    try:
-        for pose in pipeline.run(duration):
-            p = pose.position
-            sink.row((f"{pose.t * 1e3:.3f}", f"{p[0]:.5f}", f"{p[1]:.5f}", f"{p[2]:.5f}"))
-            if truth is not None:
-                tr = truth(pose.t)
-                if tr is not None:
-                    record.add(pose.t, p, pose.status, tr, pose.covariance)
-            if progress is not None:
-                progress(pose.t - t0, duration)
-    finally:
-        sink.close()
-        pipeline.close()
+    with atomic_path(out) as partial:
+        sink = CsvSink(partial, ("t_ms", "x_m", "y_m", "z_m"))
+        try:
+            for pose in pipeline.run(duration):
+                p = pose.position
+                sink.row((f"{pose.t * 1e3:.3f}", f"{p[0]:.5f}", f"{p[1]:.5f}", f"{p[2]:.5f}"))
+                if truth is not None:
+                    tr = truth(pose.t)
+                    if tr is not None:
+                        record.add(pose.t, p, pose.status, tr, pose.covariance)
+                if progress is not None:
+                    progress(pose.t - t0, duration)
+        finally:
+            sink.close()
+            pipeline.close()
     return record, duration
 
 

@@ -7,18 +7,20 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-
-from uwbloc.anchors import AnchorFileError, AnchorSet, parse_anchors
+from uwbloc.anchors import MAX_COORDINATE_M, AnchorFileError, AnchorSet, parse_anchors
 from uwbloc.configfile import ConfigError, parse_dataclass
 from uwbloc.host_settings import HostSettings, parse_host
+from uwbloc.inputs import InputFileError, load_yaml, load_yaml_file
+from uwbloc.limits import MAX_SIM_S, MAX_SIM_TAGS
 from uwbloc.pipeline.slots import check_slots
+from uwbloc.recording import TAG_FOLDER
 from uwbloc.sim.arena import RADIO_ADDRESS_MAX, AnchorChange, AnchorFailure, ArenaConfig, TagFirmware, TagSpec
 from uwbloc.sim.attitude import AttitudeModel
 from uwbloc.sim.link import LinkModel
@@ -27,7 +29,6 @@ from uwbloc.sim.trajectory import KINDS, YAW_MODES, TrajectoryConfig
 
 TOP_KEYS = ("duration_s", "seed", "hardware_seed", "anchors", "trajectory", "tags", "radio", "link", "crazyflie",
             "setup", "host")
-_TAG_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,31}$")  # a folder name in recordings
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,8 @@ def default_text(name: str = "default") -> str:
 
 
 def default_mapping(name: str = "default") -> dict[str, Any]:
-    return yaml.safe_load(default_text(name))
+    mapping: dict[str, Any] = load_yaml(default_text(name), f"{name} scenario")
+    return mapping
 
 
 def shipped_name(path: str | Path | None) -> str | None:
@@ -110,15 +112,9 @@ def read_scenario_mapping(path: str | Path | None) -> tuple[Any, str]:
     assert path is not None
     p = Path(path)
     try:
-        text = p.read_text()
-    except OSError as e:
-        raise ConfigError(f"{p}: cannot read the scenario ({e.strerror or e})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"{p}: not valid YAML{where}") from None
+        data = load_yaml_file(p, "the scenario")
+    except InputFileError as e:
+        raise ConfigError(str(e)) from None
     return data, str(p)
 
 
@@ -129,9 +125,9 @@ def set_key(data: dict[str, Any], assignment: str) -> None:
     if not sep or not parts:
         raise ConfigError(f"--set {assignment!r}: expected KEY.PATH=VALUE, e.g. radio.outlier_prob=0.3")
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        raise ConfigError(f"--set {assignment!r}: the value is not valid YAML") from None
+        value = load_yaml(text, f"--set {key.strip()}")
+    except InputFileError as e:
+        raise ConfigError(str(e)) from None
     node = data
     for k in parts[:-1]:
         child = node.get(k)
@@ -166,8 +162,8 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
         raise ConfigError(f"{source}: anchors: range_bias belongs in the host's anchors file (--anchors), "
                           "not in the simulated room")
     duration = parse_dataclass(_Top, {k: data[k] for k in ("duration_s", "seed", "hardware_seed") if k in data}, source)
-    if duration.duration_s <= 0:
-        raise ConfigError(f"{source}.duration_s: must be > 0")
+    if not 0 < duration.duration_s <= MAX_SIM_S:
+        raise ConfigError(f"{source}.duration_s: must be in (0, {MAX_SIM_S:g}] s")
 
     traj = _section(data, "trajectory", source)
     points = traj.pop("points", None) or []
@@ -179,13 +175,16 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
     changes = _changes(radio.pop("anchor_changes", None) or [], anchors, f"{source}.radio.anchor_changes")
     try:
         radio_model = parse_dataclass(RadioModel, radio, f"{source}.radio")
+    except ConfigError:
+        raise  # names its own key
     except ValueError as e:  # PhyMode's own checks
         raise ConfigError(f"{source}.radio.phy: {e}") from None
     _radio_checks(radio_model, f"{source}.radio")
 
     link = parse_dataclass(LinkModel, _section(data, "link", source), f"{source}.link")
-    if not 0 <= link.loss_prob < 1 or link.latency_ms < 0 or link.jitter_ms < 0:
-        raise ConfigError(f"{source}.link: latency_ms and jitter_ms must be >= 0, loss_prob in [0, 1)")
+    if not 0 <= link.loss_prob < 1:
+        raise ConfigError(f"{source}.link.loss_prob: must be in [0, 1)")
+    _within(f"{source}.link", link, {"latency_ms": (0, 1000), "jitter_ms": (0, 1000)})
 
     cf = _section(data, "crazyflie", source)
     for key in cf:
@@ -195,10 +194,12 @@ def parse_scenario(data: Any, source: str = "scenario") -> Scenario:
                                f"{source}.crazyflie.attitude")
     firmware = parse_dataclass(TagFirmware, _section(cf, "firmware", f"{source}.crazyflie"),
                                f"{source}.crazyflie.firmware")
-    if firmware.reply_timeout_us <= 0 or firmware.ranging_gap_us < 0 or not 0 <= firmware.rho_permille <= 1000 \
-            or not 0 <= firmware.threshold_mm <= 65535:
-        raise ConfigError(f"{source}.crazyflie.firmware: reply_timeout_us > 0, ranging_gap_us >= 0, "
-                          "threshold_mm in 0-65535, rho_permille in 0-1000")
+    _within(f"{source}.crazyflie.attitude", attitude, {"noise_deg": (0, 90), "yaw_misalignment_deg": (-180, 180),
+                                                       "drift_threshold_dps": (0, 10_000), "drift_gain": (0, 10)})
+    _within(f"{source}.crazyflie.firmware", firmware, {"reply_timeout_us": (1, 100_000),
+                                                       "ranging_gap_us": (0, 1_000_000),
+                                                       "threshold_mm": (0, 65535), "rho_permille": (0, 1000),
+                                                       "stale_us": (1, 10_000_000)})
 
     host = parse_host(_section(data, "host", source), f"{source}.host")
     tags, slots, pads = _tags(data.get("tags"), trajectory, host, duration.duration_s, f"{source}.tags")
@@ -259,6 +260,8 @@ def _tags(items: Any, default: TrajectoryConfig, host: HostSettings, duration_s:
         return (), {}, {}
     if not isinstance(items, list) or not items:
         raise ConfigError(f"{where}: expected a list of {{name, address, trajectory}}")
+    if len(items) > MAX_SIM_TAGS:
+        raise ConfigError(f"{where}: {len(items)} Crazyflies, more than the {MAX_SIM_TAGS} one arena simulates")
     specs: list[TagSpec] = []
     slots: dict[str, int] = {}
     pads: dict[str, Pad] = {}
@@ -270,12 +273,12 @@ def _tags(items: Any, default: TrajectoryConfig, host: HostSettings, duration_s:
         traj = item.pop("trajectory", None)
         address = item.pop("address", None)
         t = parse_dataclass(_Tag, item, at)
-        if not _TAG_NAME.match(t.name):
-            raise ConfigError(f"{at}.name: {t.name!r} is not a name (letters, digits, _ . -; at most 32)")
+        if not TAG_FOLDER.match(t.name):
+            raise ConfigError(f"{at}.name: {t.name!r} is not a name (letters, digits, _ and -; at most 32)")
         if address is None:
             raise ConfigError(f"{at}.address: the Crazyradio address is needed (e.g. E7E7E7E701)")
         if not 0 <= t.start_s < duration_s:
-            raise ConfigError(f"{at}.start_s: must be in [0, duration_s)")
+            raise ConfigError(f"{at}.start_s: {t.start_s!r} is outside [0, duration_s = {duration_s:g}) s")
         trajectory = default
         if traj is not None:
             if not isinstance(traj, dict):
@@ -286,8 +289,8 @@ def _tags(items: Any, default: TrajectoryConfig, host: HostSettings, duration_s:
                                             f"{at}.trajectory")
         spec = TagSpec(t.name, radio_address(address, f"{at}.address"), trajectory, t.start_s)
         for other in specs:
-            if other.name == spec.name:
-                raise ConfigError(f"{at}.name: {spec.name!r} is used twice")
+            if other.name.casefold() == spec.name.casefold():  # one folder on a case-blind disk
+                raise ConfigError(f"{at}.name: {spec.name!r} is used twice ({other.name!r})")
             if other.address_slot == spec.address_slot:
                 raise ConfigError(f"{at}.address: {spec.name} and {other.name} end in the same byte "
                                   f"({spec.address_slot:#04x}): their UWB addresses would be one")
@@ -307,8 +310,12 @@ def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> Trajecto
         raise ConfigError(f"{where}.yaw: {t.yaw!r} is not one of {', '.join(YAW_MODES)}")
     if t.kind != "hover" and not 0.05 <= t.speed_mps <= 5.0:
         raise ConfigError(f"{where}.speed_mps: must be in [0.05, 5] m/s")
-    if t.kind in ("circle", "figure8") and t.radius_m <= 0:
-        raise ConfigError(f"{where}.radius_m: must be > 0")
+    if t.kind in ("circle", "figure8") and not 0.05 <= t.radius_m <= MAX_COORDINATE_M:
+        raise ConfigError(f"{where}.radius_m: must be in [0.05, {MAX_COORDINATE_M:g}] m")
+    if any(abs(c) > MAX_COORDINATE_M for c in t.center):
+        raise ConfigError(f"{where}.center: {list(t.center)} is beyond +-{MAX_COORDINATE_M:g} m (a room, in metres)")
+    if not -360 <= t.yaw_deg <= 360:
+        raise ConfigError(f"{where}.yaw_deg: must be in [-360, 360] degrees")
     if not 0 <= t.takeoff_m <= 10 or not 0.05 <= t.takeoff_speed_mps <= 5.0:
         raise ConfigError(f"{where}: takeoff_m must be in [0, 10] m and takeoff_speed_mps in [0.05, 5] m/s")
     if not 0 <= t.pad_s <= 60 or not 0.05 <= t.climb_speed_mps <= 5.0:
@@ -323,9 +330,19 @@ def _trajectory_checks(t: TrajectoryConfig, points: Any, where: str) -> Trajecto
             pts.append(parse_dataclass(_Point, {"xyz": list(p)}, f"{where}.points[{i}]").xyz)
         except ConfigError:
             raise ConfigError(f"{where}.points[{i}]: {p!r} is not three finite numbers") from None
+        if any(abs(c) > MAX_COORDINATE_M for c in pts[-1]):
+            raise ConfigError(f"{where}.points[{i}]: {p!r} is beyond +-{MAX_COORDINATE_M:g} m (a room, in metres)")
     if t.kind == "waypoints" and len(pts) < 2:
         raise ConfigError(f"{where}.points: waypoints need at least 2 points")
+    for i in range(1, len(pts)):
+        if math.dist(pts[i - 1], pts[i]) < MIN_WAYPOINT_STEP_M:
+            raise ConfigError(f"{where}.points[{i}]: the same point as points[{i - 1}] "
+                              f"(waypoints at least {MIN_WAYPOINT_STEP_M * 100:g} cm apart)")
     return dataclasses.replace(t, points=tuple(pts))
+
+
+#: Consecutive waypoints closer than this are one point (the path has no direction there).
+MIN_WAYPOINT_STEP_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -379,15 +396,23 @@ def _changes(items: Any, anchors: AnchorSet, where: str) -> tuple[AnchorChange, 
     return tuple(out)
 
 
+def _within(where: str, obj: Any, ranges: dict[str, tuple[float, float]]) -> None:
+    """Each named field of obj inside its plausible [lo, hi]: far beyond any real room or radio,
+    close enough that the simulation's arithmetic (C integers, times in µs) holds."""
+    for key, (lo, hi) in ranges.items():
+        v = getattr(obj, key)
+        if not lo <= v <= hi:
+            raise ConfigError(f"{where}.{key}: {v!r} is outside [{lo:g}, {hi:g}]")
+
+
 def _radio_checks(m: RadioModel, where: str) -> None:
     probs = {"outlier_prob": m.outlier_prob, "loss_prob": m.loss_prob, "corrupt_prob": m.corrupt_prob}
     for k, v in probs.items():
         if not 0 <= v < 1:
             raise ConfigError(f"{where}.{k}: must be in [0, 1)")
-    for k in ("range_noise_m", "outlier_bias_m", "clock_drift_ppm", "antenna_delay_spread_ticks",
-              "mcu_latency_us", "mcu_jitter_us"):
-        if getattr(m, k) < 0:
-            raise ConfigError(f"{where}.{k}: must be >= 0")
+    _within(where, m, {"range_noise_m": (0, 10), "outlier_bias_m": (0, 100), "clock_drift_ppm": (0, 1e6),
+                       "antenna_delay_ticks": (0, 65535), "antenna_delay_spread_ticks": (0, 1000),
+                       "mcu_latency_us": (0, 10_000), "mcu_jitter_us": (0, 10_000), "coherence_s": (1e-6, 60)})
     if m.clock_drift_ppm > 100:
         raise ConfigError(f"{where}.clock_drift_ppm: must be <= 100 (a DW1000 crystal is within +-20)")
     if m.range_noise_per_m < 0:

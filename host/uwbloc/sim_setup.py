@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from uwbloc.anchors import AnchorSet
+from uwbloc.calibrate import plausible
 from uwbloc.calibrate.link import BaseStationLink, LocalizeRequest, LocalizeRun
 from uwbloc.calibrate.pairs import PairFilter
 from uwbloc.calibrate.solve import Calibration, CalibrationOptions, calibrate
@@ -29,15 +30,18 @@ class RoomCalibration:
     run: LocalizeRun
     sim_time_s: float
     true_offsets_m: dict[int, float]  # the simulated anchors' own antenna-delay share (truth)
+    impossible: dict[tuple[int, int], int]  # per pair: readings no DW1000 can make, left out
 
 
 def calibrate_room(arena: ArenaConfig, ids: tuple[int, ...], options: CalibrationOptions, rangings: int = 20,
                    pair_timeout_ms: int = 50, faults: SerialFaults | None = None, baud: int = 115200,
+                   timeout: float | None = None,
                    localize: Callable[[BaseStationLink, LocalizeRequest], LocalizeRun] | None = None
                    ) -> RoomCalibration:
     """Self-localize the simulated anchors of `arena` (the same devices `uwbloc sim` flies
     among for its seed). `localize` runs the sequence on the open link (default: plain)."""
-    req = LocalizeRequest(random.Random(arena.seed).randrange(1, 256), ids, rangings, pair_timeout_ms)
+    req = LocalizeRequest(random.Random(arena.seed).randrange(1, 256), ids, rangings, pair_timeout_ms,
+                          timeout=timeout)
     with SimSerialPort(arena, faults or SerialFaults()) as sim:
         with BaseStationLink.open(sim.path, baud) as link:
             if localize is not None:
@@ -49,7 +53,8 @@ def calibrate_room(arena: ArenaConfig, ids: tuple[int, ...], options: Calibratio
         if sim.error is not None:
             raise sim.error
         true_offsets = sim.true_offsets_m()
-    return RoomCalibration(calibrate(result.readings, ids, options), result, sim_time, true_offsets)
+    readings, impossible = plausible.in_range(result.readings)
+    return RoomCalibration(calibrate(readings, ids, options), result, sim_time, true_offsets, impossible)
 
 
 @dataclass(frozen=True)

@@ -101,7 +101,5 @@ def test_bad_tdoa_replays_are_one_line(capsys, recording: Path, tmp_path: Path) 
     one_line_error(capsys, ["replay", "--anchors", anchors, "--ranges", ranges, "--out", str(tmp_path / "e.csv"),
                             "--start", "1", "2", "3"], "--start")
     one_line_error(capsys, base + ["--start", "1", "nan", "3"], "not finite")
-    with pytest.raises(SystemExit) as usage:  # argparse's usage error: usage line + one line
-        main(base + ["--start", "1", "2"])
-    assert usage.value.code == 2 and "--start: expected 3 arguments" in capsys.readouterr().err
+    one_line_error(capsys, base + ["--start", "1", "2"], "--start: expected 3 arguments")  # argparse's own
     one_line_error(capsys, base + ["--tdoa", str(tmp_path / "missing.csv")], "missing.csv")

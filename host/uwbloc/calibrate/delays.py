@@ -20,6 +20,7 @@ from typing import Literal
 
 import numpy as np
 
+from uwbloc.fileio import write_text_atomic
 from uwbloc.protocol import SPEED_OF_LIGHT_MPS, TICK_HZ
 
 from .errors import CalibrationError
@@ -113,7 +114,4 @@ def write_host_config(path: str | Path, offsets_m: dict[int, float], note: str,
         stds = ", ".join(f"{a}: [{', '.join(f'{c:.4f}' for c in position_std_m[a])}]" for a in sorted(position_std_m))
         text += ("  # how well the self-localization placed each anchor (x, y, z std, m): in every pose's covariance\n"
                  f"  anchor_position_std_m: {{{stds}}}\n")
-    try:
-        Path(path).write_text(text, encoding="utf-8")
-    except OSError as e:
-        raise CalibrationError(f"{path}: cannot write the host settings ({e.strerror or e})") from None
+    write_text_atomic(path, text)

@@ -54,10 +54,7 @@ def describe(anchors: AnchorSet) -> str:
 
 def _write(anchors: AnchorSet, args: argparse.Namespace, what: str) -> int:
     target = args.out or args.file
-    try:
-        save_anchors(target, anchors)
-    except OSError as e:
-        raise UserError(f"cannot write {target}: {e.strerror or e}") from None
+    save_anchors(target, anchors)  # refuses what reading it back would refuse
     print(f"{args.file}: {what}; written to {target}")
     print(describe(anchors))
     return 0

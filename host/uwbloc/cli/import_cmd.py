@@ -8,8 +8,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from uwbloc.importers.usd_files import OutputError, Table, check_targets, t_ms, tables, write_table
+from uwbloc.fileio import make_folder
+from uwbloc.importers.usd_files import Table, check_targets, t_ms, tables, write_table
 from uwbloc.importers.usdlog import UsdLog, UsdLogError, decode
+from uwbloc.inputs import MAX_USD_LOG_BYTES, read_bytes
 
 from .errors import UserError
 
@@ -33,10 +35,7 @@ def add_parser(sub: Any) -> None:
 
 def run_usd(args: argparse.Namespace) -> int:
     source, out_dir = Path(args.log), Path(args.out)
-    try:
-        data = source.read_bytes()
-    except OSError as e:
-        raise UserError(f"{source}: {e.strerror or e}") from None
+    data = read_bytes(source, "a uSD-card log", MAX_USD_LOG_BYTES)
     try:
         log = decode(data)
     except UsdLogError as e:
@@ -45,15 +44,10 @@ def run_usd(args: argparse.Namespace) -> int:
         raise UserError(f"{source}: no event could be read ({'; '.join(decoding_state(log))})")
     outputs = tables(log)
     written = [t for t in outputs if t.skipped is None]
-    try:
-        check_targets(out_dir, [t.name for t in written], source)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        for table in written:
-            write_table(table, out_dir)
-    except OutputError as e:
-        raise UserError(str(e)) from None
-    except OSError as e:
-        raise UserError(f"cannot write into {out_dir}: {e.strerror or e}") from None
+    check_targets(out_dir, [t.name for t in written], source)
+    make_folder(out_dir, "--out")
+    for table in written:
+        write_table(table, out_dir)
     print(report(source, log, outputs, out_dir), file=sys.stderr)
     return 0
 

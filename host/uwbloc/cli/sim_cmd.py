@@ -11,13 +11,17 @@ from typing import TYPE_CHECKING, Any
 from uwbloc.anchors import load_anchors
 from uwbloc.configfile import ConfigError
 from uwbloc.estimate.status import StatusEvent
-from uwbloc.fileio import write_json
+from uwbloc.fileio import check_paths, write_json
 from uwbloc.host_settings import describe_host, load_host_config, read_host_section
+from uwbloc.limits import MAX_SIM_S
 from uwbloc.pipeline.slots import check_slots
+from uwbloc.protocol import MAX_SLOTS
 
 from .bias_note import announce
+from .bounds import count, seconds
 from .errors import UserError
 from .progress import Progress, print_event
+from .recording_out import prepare_out
 
 if TYPE_CHECKING:
     from uwbloc.scenario import Scenario
@@ -34,18 +38,22 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (see --print-scenario), or a shipped one by "
                                                       "name: default, ideal (no radio errors, the true anchors), "
                                                       "classroom (four Crazyflies in time slots)")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
+    p.add_argument("--duration", type=seconds(MAX_SIM_S), metavar="S",
+                   help=f"simulated seconds, at most {MAX_SIM_S:g} (overrides the scenario); with --serve-udp: "
+                        "real seconds (default: until Ctrl-C)")
     p.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
     p.add_argument("--seeds", metavar="LIST", help="fly once per seed (e.g. 1-10 or 1,3,5) and print one line each "
                                                    "and their worst and mean")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="change one scenario key (YAML value), e.g. --set radio.outlier_prob=0.3; repeatable")
-    p.add_argument("--slots", type=int, metavar="M", help="TWR time slots for every Crazyflie's host (overrides "
-                                                          "host.slots; 0: none, the Crazyflies range at will)")
+    p.add_argument("--slots", type=count(0, MAX_SLOTS), metavar="M",
+                   help=f"TWR time slots for every Crazyflie's host, 0-{MAX_SLOTS} (overrides host.slots; 0: none, "
+                        "the Crazyflies range at will)")
     p.add_argument("--alone", action="store_true", help="with `tags:`: also fly each Crazyflie with the room to "
                                                         "itself, without slots, and report its accuracy against that")
     p.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
-    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR")
+    p.add_argument("--out", metavar="DIR", help="write a recording of the run into DIR (a new or empty folder)")
+    p.add_argument("--force", action="store_true", help="with --out: replace the recording already in DIR")
     p.add_argument("--anchors", metavar="FILE", help="anchors file the host uses (e.g. from `uwbloc calibrate`); "
                                                      "the simulated anchors stay where the scenario puts them")
     p.add_argument("--config", metavar="FILE",
@@ -64,8 +72,8 @@ def add_parser(sub: Any) -> None:
 
 def apply_overrides(sc: Scenario, duration: float | None, seed: int | None) -> Scenario:
     if duration is not None:
-        if not duration > 0:
-            raise UserError(f"--duration must be > 0 seconds, not {duration}")
+        if not 0 < duration <= MAX_SIM_S:
+            raise UserError(f"--duration: {duration:g} s is outside (0, {MAX_SIM_S:g}] s of simulated time")
         sc = dataclasses.replace(sc, duration_s=duration)
     if seed is not None:
         sc = dataclasses.replace(sc, arena=dataclasses.replace(sc.arena, seed=seed))
@@ -121,6 +129,8 @@ def parse_seeds(text: str) -> list[int]:
             part = part.strip()
             if "-" in part:
                 lo, hi = (int(x) for x in part.split("-", 1))
+                if not 0 <= hi - lo < 1000:  # before the list is built: 1-1e18 must not fill the memory
+                    raise UserError(f"--seeds: {part!r} is not a range of at most 1000 seeds")
                 out += list(range(lo, hi + 1))
             elif part:
                 out.append(int(part))
@@ -199,10 +209,24 @@ def run(args: argparse.Namespace) -> int:
         data = copy.deepcopy(data)
         for assignment in args.set:
             set_key(data, assignment)
+    if args.serve_udp is not None:
+        ignored = [name for name, v in (("--out", args.out), ("--json", args.json), ("--anchors", args.anchors),
+                                        ("--config", args.config), ("--force", args.force),
+                                        ("--slots", args.slots is not None), ("--alone", args.alone),
+                                        ("--seeds", args.seeds is not None)) if v]
+        if ignored:
+            raise UserError(f"--serve-udp serves the simulated Crazyflie only; {', '.join(ignored)}: options of "
+                            "the client (`uwbloc run --uri udp://...`)")
+        return serve_udp(apply_overrides(parse_scenario(data, source), None, args.seed), args.serve_udp,
+                         args.duration, args.quiet)
+    check_paths({"--scenario": args.scenario, "--anchors": args.anchors, "--config": args.config},
+                {"--json": args.json}, {"--out": args.out})
+    if args.force and not args.out:
+        raise UserError("--force goes with --out")
     sc = apply_overrides(parse_scenario(data, source), args.duration, args.seed)
     if args.seeds is not None:
-        if args.seed is not None or args.out or args.serve_udp is not None:
-            raise UserError("--seeds flies several runs: not with --seed, --out or --serve-udp")
+        if args.seed is not None or args.out:
+            raise UserError("--seeds flies several runs: not with --seed or --out")
         return run_seeds(sc, parse_seeds(args.seeds), args)
     if args.config:
         # The recording's meta.json keeps the settings the run used (uwbloc tune starts there).
@@ -212,10 +236,10 @@ def run(args: argparse.Namespace) -> int:
         sc = with_slots(sc, args.slots)
     if args.alone and not sc.multi:
         raise UserError("--alone compares the Crazyflies of a scenario with `tags:`; this one flies one")
-    if args.serve_udp is not None:
-        return serve_udp(sc, args.serve_udp, args.duration, args.quiet)
     host_anchors = load_anchors(args.anchors) if args.anchors else None
     bias = announce(host_anchors, args.anchors) if host_anchors is not None else None
+    if args.out:  # every input read and checked: only now may an older recording go
+        prepare_out(args.out, args.force, [t.name for t in sc.arena.tags])
     session = SimSession(sc, out=args.out, host_anchors=host_anchors)
     progress = None
     if not args.quiet:

@@ -6,11 +6,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from uwbloc.fileio import write_json
-from uwbloc.host_settings import load_host_config
-from uwbloc.recording import recorded_host_mapping
+from uwbloc.fileio import check_paths, make_folder, write_json
+from uwbloc.host_settings import load_host_config, read_host_section
+from uwbloc.recording import RECORDING_READS, recorded_host_mapping
 from uwbloc.tune import BY_METHOD, TuneResult, tune_recording, write_config
 
 
@@ -41,7 +39,7 @@ def base_mapping(path: str | None, recording: str) -> tuple[dict[str, Any], str]
     reader as --config everywhere), else the recording's scenario, else the defaults."""
     if path is not None:
         load_host_config(path)
-        return dict((yaml.safe_load(Path(path).read_text()) or {}).get("host") or {}), path
+        return read_host_section(path), path
     recorded = recorded_host_mapping(recording)
     if recorded is not None:
         return recorded, "the host section of the recording's scenario (meta.json)"
@@ -68,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
     if args.max_passes < 1:
         from .errors import UserError
         raise UserError(f"--max-passes must be >= 1, not {args.max_passes}")
+    recorded = {f"the recording's {name}": Path(args.recording) / name for name in RECORDING_READS}
+    check_paths({"--config": args.config, **recorded}, {"--write": args.write, "--json": args.json})
     report = None if args.quiet else (lambda line: print(f"tune: {line}", file=sys.stderr, flush=True))
     mapping, source = base_mapping(args.config, args.recording)
     result = tune_recording(args.recording, mapping, args.method, args.max_passes, report=report, base_source=source)
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         from uwbloc.plots.tuning import plot_tuning
 
         out = Path(args.out or args.recording)
-        out.mkdir(parents=True, exist_ok=True)
+        make_folder(out, "--out")
         path = style.save(plot_tuning(result, Path(args.recording).resolve().name), out / f"tune_{result.method}.png")
         print(f"  figure: {path}")
     write_json(args.json, result.to_dict())

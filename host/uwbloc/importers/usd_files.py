@@ -17,8 +17,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from uwbloc.fileio import atomic_path, same_file
-from uwbloc.recording import COLUMNS, TDOA_HEADER
+from uwbloc.fileio import OutputError, atomic_path, check_paths
+from uwbloc.recording import COLUMNS, TDOA_HEADER, is_recording
 
 from .usdlog import EventSeries, UsdLog
 
@@ -31,10 +31,6 @@ POSITION_VARIABLES = ("locSrv.x", "locSrv.y", "locSrv.z")
 QUATERNION_VARIABLES = ("locSrv.qx", "locSrv.qy", "locSrv.qz", "locSrv.qw")
 
 Row = tuple[int, str]                       # (t_us, the row's cells after t_ms, joined)
-
-
-class OutputError(ValueError):
-    """The output folder cannot take the files (the message names why)."""
 
 
 @dataclass
@@ -201,12 +197,14 @@ def tables(log: UsdLog) -> list[Table]:
 
 
 def check_targets(out_dir: Path, names: Sequence[str], source: Path) -> None:
-    """Refuses an output folder that is a file, or a target that is the input log itself."""
+    """Refuses an output folder that is a file or holds a uwbloc recording (whose files these
+    would replace), and a target that is the input log itself (OutputError)."""
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"--out {out_dir} is a file, not a folder")
-    for name in names:
-        if same_file(out_dir / name, source):
-            raise OutputError(f"--out {out_dir} would write {name} over the log being imported")
+    if is_recording(out_dir):
+        raise OutputError(f"--out {out_dir} holds a uwbloc recording: its files would be replaced; "
+                          "import into a new folder")
+    check_paths({"LOG": source}, {f"--out's {name}": out_dir / name for name in names})
 
 
 def write_table(table: Table, out_dir: Path) -> Path:

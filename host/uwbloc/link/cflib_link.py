@@ -33,6 +33,14 @@ log = logging.getLogger("uwbloc.link")
 DEFAULT_CACHE_DIR = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "uwbloc" / "cflib-toc"
 
 
+class ReconnectStopped(LinkError):
+    """ReconnectingTransport.stop_at came while the link was still being restored (the run's end)."""
+
+    def __init__(self, message: str, reason: str) -> None:
+        super().__init__(message)
+        self.reason = reason  # the last attempt's error
+
+
 class NoDongleError(LinkError):
     """No (usable) Crazyradio dongle: nothing to retry until one is plugged in or permitted."""
 
@@ -185,6 +193,10 @@ class CflibTransport(Transport):
             raise LinkError(f"{self.uri}: not connected")
         return self._conn.cf
 
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        # cflib's own extpos: the localization port's packet the firmware's estimator takes
+        self._alive().cf.extpos.send_extpos(*position)
+
     # --- connection
 
     def open(self) -> None:
@@ -252,6 +264,9 @@ class CflibTransport(Transport):
         low = reason.lower()
         if "refused" in low:
             return LinkError(f"{where}: connection refused, nothing listens on that port ({hint})")
+        if isinstance(self._parsed, UdpUri) and ("name or service not known" in low or "name resolution" in low
+                                                 or "nodename nor servname" in low):
+            return LinkError(f"{where}: host {self._parsed.host!r} not found (a typo in the URI, or no network?)")
         if "too many packets lost" in low:
             return LinkError(f"{where}: no answer from the Crazyflie ({hint})")
         if "cannot find" in low and "crazyradio" in low:  # unplugged since check_dongle looked
@@ -401,6 +416,8 @@ class ReconnectingTransport(Transport):
         self.retry_open = retry_open
         self.on_event = on_event
         self.stats = ReconnectStats()
+        #: time.monotonic() after which no reconnection is tried (a run's --duration ends there)
+        self.stop_at: float | None = None
 
     @property
     def clock(self) -> Clock:
@@ -437,6 +454,9 @@ class ReconnectingTransport(Transport):
             self._recover(str(e))
         return self.inner.request(packet, timeout_s, accept)
 
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        self.inner.send_external_position(position)  # a lost link is the next request's to recover
+
     def _emit(self, kind: str, attempt: int, t0: float, message: str) -> None:
         ev = LinkEvent(kind, attempt, time.monotonic() - t0, message)
         (log.warning if kind in ("lost", "gave_up") else log.info)("%s: %s (attempt %d, %.1f s): %s",
@@ -453,12 +473,19 @@ class ReconnectingTransport(Transport):
         attempt = 0
         last = reason
         while True:
-            remaining = None if self.retry_for_s is None else self.retry_for_s - (time.monotonic() - t0)
+            now = time.monotonic()
+            ends = [t for t in (None if self.retry_for_s is None else t0 + self.retry_for_s, self.stop_at)
+                    if t is not None]
+            remaining = min(ends) - now if ends else None
             if remaining is not None and remaining <= 0:
-                self.stats.last_outage_s = time.monotonic() - t0
+                self.stats.last_outage_s = now - t0
                 self._emit("gave_up", attempt, t0, last)
+                last = last.removeprefix(self.uri + ": ")
+                if self.stop_at is not None and min(ends) == self.stop_at:
+                    raise ReconnectStopped(f"{self.uri}: link lost {now - t0:.1f} s before the end of the run and "
+                                           f"not restored ({attempt} attempt(s)): {last}", last)
                 raise LinkError(f"{self.uri}: link lost and not restored after {attempt} attempt(s) in "
-                                f"{time.monotonic() - t0:.1f} s: {last}")
+                                f"{now - t0:.1f} s: {last}")
             attempt += 1
             self.stats.attempts += 1
             try:
@@ -467,8 +494,8 @@ class ReconnectingTransport(Transport):
                 last = str(e)
                 self._emit("attempt_failed", attempt, t0, last)
                 pause = delay
-                if self.retry_for_s is not None:  # never sleep past the deadline
-                    pause = min(delay, max(0.0, self.retry_for_s - (time.monotonic() - t0)))
+                if remaining is not None:  # never sleep past the deadline
+                    pause = min(delay, max(0.0, remaining - (time.monotonic() - now)))
                 time.sleep(pause)
                 delay = min(delay * 2, max_delay)
                 continue

@@ -9,6 +9,7 @@ transport (sim://, radio://, udp://, and the replay of a recording):
     pipeline.on_batch(cb)     # every poll that brought distances: PollResult(batch, estimate, pose)
     for pose in pipeline.run(duration_s): ...    # or drive it with step()
     pipeline.stats            # PipelineStats: a snapshot of the counters so far
+    pipeline.set_anchors(a)   # localize on other anchors from the next poll (any thread; link kept)
 
 Callbacks run in the polling thread, in the order they were registered, before `run()` yields
 the pose; they must be quick (a poll is due every 15 ms). The objects they receive are not
@@ -17,7 +18,9 @@ modified by the pipeline afterwards: they may be kept.
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -37,6 +40,9 @@ from .pose import Pose
 from .loop import PipelineLoop
 from .stats import PipelineStats
 from .yaw_setup import YawMeasurement, YawSetup
+
+#: Status events kept for the metrics (the newest); a flapping anchor must not fill the memory.
+MAX_EVENTS_KEPT = 1000
 
 
 @dataclass(frozen=True)
@@ -69,7 +75,7 @@ class HostPipeline(PipelineLoop[PollResult]):
         super().__init__(self.poller)
         self.localizer = Localizer(settings.localizer, anchors)
         self.monitor = AnchorMonitor(anchors.ids, settings.localizer.monitor)
-        self._events: list[StatusEvent] = []
+        self._events: deque[StatusEvent] = deque(maxlen=MAX_EVENTS_KEPT)  # the latest; all go to on_event
         self._event_callbacks: list[Callable[[StatusEvent], None]] = []
         self._attitude: Attitude | None = None
         self._attitude_settings = settings.attitude
@@ -79,6 +85,10 @@ class HostPipeline(PipelineLoop[PollResult]):
         self.yaw_measurement: YawMeasurement | None = None
         self._started = False
         self._restored = 0
+        self._anchors_lock = threading.Lock()
+        self._next_anchors: AnchorSet | None = None
+        self._next_slots: tuple[int, int | None] | None = None
+        self._earlier_corrections: dict[int, int] = {}  # eq. 5.2 counts of the localizers replaced
 
     # --- observers (on_pose, on_batch: PipelineLoop's)
 
@@ -88,20 +98,64 @@ class HostPipeline(PipelineLoop[PollResult]):
 
     @property
     def events(self) -> tuple[StatusEvent, ...]:
-        """Every status event so far, oldest first."""
+        """The status events so far, oldest first: the latest MAX_EVENTS_KEPT of them (every one
+        goes to the on_event callbacks and the recording)."""
         return tuple(self._events)
 
     @property
     def stats(self) -> PipelineStats:
-        counts = self.localizer.correction.counts.tolist()
-        return self._tally.snapshot(self.poller.stats, self._restored,
-                                    {a: int(c) for a, c in zip(self.anchors.ids, counts)})
+        return self._tally.snapshot(self.poller.stats, self._restored, self._corrections())
+
+    def _corrections(self) -> dict[int, int]:
+        out = dict(self._earlier_corrections)
+        for a, c in zip(self.anchors.ids, self.localizer.correction.counts.tolist()):
+            out[a] = out.get(a, 0) + int(c)
+        return out
+
+    # --- the anchors
+
+    def set_anchors(self, anchors: AnchorSet) -> None:
+        """Localize on `anchors` from the next poll on (the room's anchors moved, were offset or
+        mirrored): the next step() tells the deck the new ids when they differ and starts a fresh
+        localizer and anchor monitor (what the old ones knew was of the old positions). The link
+        stays open. Safe to call from any thread; the switch happens in the polling thread."""
+        with self._anchors_lock:
+            self._next_anchors = anchors
+
+    def set_slots(self, slot_count: int, slot: int | None) -> None:
+        """Range in TWR time slot `slot` of `slot_count` from the next poll on (None: the radio
+        address's), as the classroom registry assigns it; thread-safe like set_anchors."""
+        with self._anchors_lock:
+            self._next_slots = (slot_count, slot)
+
+    def _switch_anchors(self) -> None:
+        with self._anchors_lock:
+            anchors, self._next_anchors = self._next_anchors, None
+            slots, self._next_slots = self._next_slots, None
+        if slots is not None and slots != (self.settings.slot_count, self.settings.slot):
+            self.settings = dataclasses.replace(self.settings, slot_count=slots[0], slot=slots[1])
+            if self._started and anchors is None:
+                self._configure()
+        if anchors is None:
+            return
+        self._earlier_corrections = self._corrections()
+        self.anchors = anchors
+        self.localizer = Localizer(self.settings.localizer, anchors)
+        self.monitor = AnchorMonitor(anchors.ids, self.settings.localizer.monitor)
+        if self._started:
+            self._configure()
+
+    @property
+    def started(self) -> bool:
+        """The transport opened and the Crazyflie configured."""
+        return self._started
 
     # --- running
 
     def start(self) -> None:
         if self._started:
             return
+        self._switch_anchors()
         self.transport.open()
         self._configure()
         self._started = True
@@ -117,6 +171,7 @@ class HostPipeline(PipelineLoop[PollResult]):
 
     def step(self) -> Pose | None:
         """One poll and everything after it."""
+        self._switch_anchors()
         restored = self.transport.restored_connections
         if restored != self._restored:  # a new connection may be a rebooted deck: configure it again
             self._restored = restored

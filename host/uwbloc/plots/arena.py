@@ -5,13 +5,13 @@ busy share per second) and an index.html with a line per Crazyflie, linking to i
 from __future__ import annotations
 
 import html
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from uwbloc.recording import InputError, read_table
+from uwbloc.fileio import write_text_atomic
+from uwbloc.recording import InputError, arena_tags, read_table
 
 from . import style
 from .data import RunData, load_recording, read_metrics
@@ -19,23 +19,6 @@ from .page import _CSS, _cm, _num, _rows
 
 ARENA_FIGURES = (("arena_paths", "every Crazyflie's path from above: estimate (colour) against truth (grey)"),
                  ("airtime", "share of each second the air carried a frame (all Crazyflies and anchors)"))
-
-
-def arena_tags(folder: str | Path) -> list[str] | None:
-    """The Crazyflies' folder names when `folder` is an arena's recording, else None."""
-    meta = Path(folder) / "meta.json"
-    try:
-        data = json.loads(meta.read_text())
-    except (OSError, ValueError):
-        return None
-    tags = data.get("tags") if isinstance(data, dict) else None
-    if not isinstance(tags, list):
-        return None
-    names = [t.get("name") for t in tags if isinstance(t, dict)]
-    folders = [n for n in names if isinstance(n, str) and n and "/" not in n and n not in (".", "..")]
-    if not folders or len(folders) != len(tags):
-        raise InputError(f"{meta}: `tags` does not name the Crazyflies' folders")
-    return folders
 
 
 def load_arena(folder: str | Path) -> tuple[dict[str, RunData], dict[str, Any] | None, np.ndarray | None]:
@@ -76,10 +59,16 @@ def plot_arena_paths(runs: dict[str, RunData]) -> Any:
     return fig
 
 
+MAX_BARS = 600  # seconds of airtime drawn as bars; a longer flight as one stepped outline
+
+
 def plot_airtime(air: np.ndarray, metrics: dict[str, Any] | None) -> Any:
     fig = style.new_figure(8.0, 3.5)
     ax = fig.add_subplot()
-    ax.bar(air[:, 0], air[:, 1] * 100, width=0.9, align="edge", color=style.ESTIMATE)
+    if len(air) <= MAX_BARS:
+        ax.bar(air[:, 0], air[:, 1] * 100, width=0.9, align="edge", color=style.ESTIMATE)
+    else:  # a long flight: one outline, not a bar per second (drawing time stays bounded)
+        ax.fill_between(air[:, 0], air[:, 1] * 100, step="post", color=style.ESTIMATE, lw=0)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("air busy (% of the second)")
     ax.set_ylim(0, 100)
@@ -127,7 +116,7 @@ def write_arena_index(out: Path, names: list[str], metrics: dict[str, Any] | Non
             + (f"<h2>the air</h2>{_rows(facts, ('', ''))}" if facts else "")
             + f"<h2>figures</h2>{figs}</body></html>\n")
     path = out / "index.html"
-    path.write_text(page)
+    write_text_atomic(path, page)
     return path
 
 

@@ -273,6 +273,11 @@ class Channel:
         self._cache[key] = (t, extra, st.blocked)
         return extra, st.blocked
 
+    def blocked(self, a: int, b: int) -> bool:
+        """The a-b link is in an NLOS episode (as of its last frame)."""
+        st = self._links.get((a, b) if a < b else (b, a))
+        return st is not None and st.blocked
+
     def episodes(self, a: int, b: int) -> list[tuple[float, float, float]]:
         """Blocked intervals of the a-b link so far (the last one may still be open)."""
         st = self._links.get((a, b) if a < b else (b, a))

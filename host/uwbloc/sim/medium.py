@@ -36,6 +36,7 @@ from uwbloc.core.engines import NEVER, RX_AFTER, CRadio, RadioEvent
 from uwbloc.protocol import ADDR_BROADCAST, SPEED_OF_LIGHT_MPS, TICK_HZ
 from uwbloc.protocol.fcs import fcs_append, fcs_check
 
+from .airtime import AirtimeMeter
 from .channel import AntennaDelayModel, Channel, NlosModel, OrientationModel, PowerBiasModel, has_errors
 from .clock import WRAP, DeviceClock
 from .events import EventLoop
@@ -241,7 +242,7 @@ class Medium:
         self._rmarker_s = model.phy.rmarker_s
         self.frames_on_air = 0
         self.collisions = 0
-        self.air_log: list[tuple[float, float]] = []  # (start, end) of every frame: the airtime use
+        self.airtime: AirtimeMeter | None = None  # the busy air per second, for runs that report it
 
     def add(self, node: RadioNode, listens: bool = False) -> RadioNode:
         """listens: the node may switch `hears_all` on (tags, listening for the slot schedule)."""
@@ -313,7 +314,8 @@ class Medium:
         src.state.tx_ts = (src.clock.ticks(t_rmarker) + src.programmed_delay) % WRAP
         t_end = t_start + duration
         self.frames_on_air += 1
-        self.air_log.append((t_start, t_end))
+        if self.airtime is not None:
+            self.airtime.add(t_start, t_end, self.loop.now)
         loop = self.loop
 
         air = _OnAir(src, on_air, t_start, t_end)

@@ -1,5 +1,5 @@
 /* Generated from protocol/uwbloc.yaml by protocol/generate.py — do not edit. */
-/* uwbloc wire protocol version 5: constants, error codes, enums, flags,
+/* uwbloc wire protocol version 6: constants, error codes, enums, flags,
  * little-endian helpers and the structs shared by messages. */
 #ifndef UWBLOC_PROTO_COMMON_H
 #define UWBLOC_PROTO_COMMON_H
@@ -10,12 +10,12 @@
 #include <stdint.h>
 #include <string.h>
 
-#define PROTO_VERSION 5
-#define PROTO_SPEC_HASH 0x4390ba7fu /* layout hash of the whole spec */
+#define PROTO_VERSION 6
+#define PROTO_SPEC_HASH 0x50305b7du /* layout hash of the whole spec */
 
 /* A core written against another spec version must not build against these headers. */
 #if defined(UWBLOC_CORE_EXPECTS_PROTO) && UWBLOC_CORE_EXPECTS_PROTO != PROTO_VERSION
-#error "uwbloc/proto headers are protocol version 5 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
+#error "uwbloc/proto headers are protocol version 6 but UWBLOC_CORE_EXPECTS_PROTO differs: regenerate them (python protocol/generate.py) or update the core"
 #endif
 
 /* Constants */
@@ -53,6 +53,7 @@
 #define PROTO_PARAM_LOCALIZE_TOKEN_TRIES 5u /* LOCALIZE transmissions before an anchor is skipped */
 #define PROTO_PARAM_LOCALIZE_ATTEMPTS_PER_RANGING 3u /* a pair ends after rangings x this many attempts at most */
 #define PROTO_PARAM_LOCALIZE_TX_TIMEOUT_US 5000u /* a transmission whose PACKET_SENT never comes is taken as sent after this long */
+#define PROTO_PARAM_LOCALIZE_MCU_MARGIN_US 500u /* slack for the token sender's microcontroller between its ACK timeout and its next transmission */
 #define PROTO_PARAM_BASE_SILENCE_MARGIN_US 500000u /* added to the longest healthy silence before the base station gives a session up */
 #define PROTO_PARAM_RADIO_RETRY_US 1000u /* an engine whose radio refused to listen tries again after this long */
 #define PROTO_PARAM_TDMA_SLOT_US 8600u /* length of one time slot: six DS-TWR exchanges (a round of six anchors) at 6.8 Mbps with a 128-symbol preamble */
@@ -160,6 +161,22 @@ static inline int proto_poll_kind_is_valid(int64_t v)
 	case 3:
 	case 4:
 	case 5:
+		return 1;
+	default:
+		return 0;
+	}
+}
+
+/* what the Crazyflie's radio does: two-way ranging with the anchors, or listening to TDoA anchors (docs/tdoa.md) */
+enum proto_tag_mode {
+	PROTO_TAG_MODE_TWR = 0,
+	PROTO_TAG_MODE_TDOA = 1,
+};
+static inline int proto_tag_mode_is_valid(int64_t v)
+{
+	switch (v) {
+	case 0:
+	case 1:
 		return 1;
 	default:
 		return 0;
