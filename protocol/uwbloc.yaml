@@ -50,6 +50,7 @@ parameters:
   LOCALIZE_TOKEN_TRIES: {value: 5, doc: "LOCALIZE transmissions before an anchor is skipped"}
   LOCALIZE_ATTEMPTS_PER_RANGING: {value: 3, doc: "a pair ends after rangings x this many attempts at most"}
   LOCALIZE_TX_TIMEOUT_US: {value: 5000, doc: "a transmission whose PACKET_SENT never comes is taken as sent after this long"}
+  LOCALIZE_MCU_MARGIN_US: {value: 500, doc: "slack for the token sender's microcontroller between its ACK timeout and its next transmission"}
   BASE_SILENCE_MARGIN_US: {value: 500000, doc: "added to the longest healthy silence before the base station gives a session up"}
   RADIO_RETRY_US: {value: 1000, doc: "an engine whose radio refused to listen tries again after this long"}
   # TWR time slots (docs/multi-tag.md): a superframe of slot_count slots of TDMA_SLOT_US each;

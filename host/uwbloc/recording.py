@@ -1,18 +1,23 @@
 """Recordings of a run: plain CSV files in one folder, written as the run goes, so a crash
-loses at most the last second (files are flushed at least once a second). docs/recording.md
-documents every file and column.
+loses at most the last second (a timer flushes every file within a second of its last row).
+docs/recording.md documents every file and column.
 
-Writing: `Recorder` (a folder) and `CsvSink` (one file). Reading, for `uwbloc replay`, `plot`
-and `tune`: `read_rows` (one CSV with its header checked), `read_table` (a recording file as
-arrays), `load_ranges` (a tag's ranging log), `load_tdoa` (a listening tag's TDoA log),
-`load_truth` (a truth track), `read_meta` (meta.json and anchors.yaml of a folder). A bad file
-ends in `InputError` naming the file, line and column.
+Writing: `Recorder` (a folder), `CsvSink` (one file, row by row) and `write_csv` (one file at
+once, atomically). Reading, for `uwbloc replay`, `plot` and `tune`: `read_rows` (one CSV with
+its header checked), `read_table` (a recording file as arrays), `load_ranges` (a tag's ranging
+log), `load_tdoa` (a listening tag's TDoA log), `load_truth` (a truth track), `read_meta`
+(meta.json and anchors.yaml of a folder), `arena_tags` (the Crazyflies' folders of an arena's
+recording). A bad file
+ends in `InputError` naming the file, line and column; a log whose clock or span no flight has
+is refused (uwbloc.limits), so no file can make a replay run for days.
 """
 from __future__ import annotations
 
 import csv
-import json
+import io
 import math
+import re
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +26,9 @@ from typing import IO, Any
 import numpy as np
 
 from uwbloc.anchors import AnchorSet, load_anchors
-from uwbloc.fileio import write_json
+from uwbloc.fileio import OutputError, flush_periodically, stop_flushing, write_json, write_text_atomic
+from uwbloc.inputs import InputFileError, csv_rows, ends_cut, load_json
+from uwbloc.limits import MAX_LOG_SPAN_S, MAX_LOG_T_MS
 from uwbloc.truth import TruthTrack
 
 FORMAT = "uwbloc-recording"
@@ -42,10 +49,46 @@ COLUMNS: dict[str, tuple[str, ...]] = {
 }
 
 
-#: files of a simulated arena as a whole (beside its Crazyflies' recordings, docs/recording.md).
+#: Files of a simulated arena as a whole, beside its Crazyflies' recordings (docs/recording.md).
 ARENA_COLUMNS: dict[str, tuple[str, ...]] = {
     "airtime.csv": ("t_ms", "busy_share"),
 }
+
+#: The name of a Crazyflie in an arena, its recording's folder: no path, no dot (never one of
+#: the arena's own files), at most 32 characters.
+TAG_FOLDER = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,31}$")
+
+#: The files of a recording that replay, plot and tune read (inputs: never to be overwritten).
+RECORDING_READS = ("meta.json", "anchors.yaml", "ranges.csv", "truth.csv", "estimates.csv", "poses.csv",
+                   "attitude.csv", "distances.csv", "filtered.csv", "metrics.json")
+
+
+def _meta_of(folder: str | Path) -> dict[str, Any] | None:
+    meta = Path(folder) / "meta.json"
+    try:
+        data = load_json(meta, "meta.json") if meta.is_file() else None
+    except InputFileError:
+        return None
+    return data if isinstance(data, dict) and data.get("format") == FORMAT else None
+
+
+def is_recording(folder: str | Path) -> bool:
+    """The folder holds a uwbloc recording (of one Crazyflie or of an arena): its meta.json says so."""
+    return _meta_of(folder) is not None
+
+
+def arena_tags(folder: str | Path) -> list[str] | None:
+    """The Crazyflies' folder names when `folder` holds the recording of an arena of several,
+    else None; InputError when its meta.json lists them wrongly."""
+    meta = _meta_of(folder)
+    tags = meta.get("tags") if meta is not None else None
+    if tags is None:
+        return None
+    names = [t.get("name") for t in tags if isinstance(t, dict)] if isinstance(tags, list) else []
+    folders = [n for n in names if isinstance(n, str) and TAG_FOLDER.match(n)]
+    if not folders or len(folders) != len(tags) or len(set(folders)) != len(folders):
+        raise InputError(f"{Path(folder) / 'meta.json'}: `tags` does not name the Crazyflies' folders")
+    return folders
 
 
 class RecordingError(OSError):
@@ -53,7 +96,8 @@ class RecordingError(OSError):
 
 
 class CsvSink:
-    """One CSV file written row by row and flushed at least every `flush_every_s` seconds."""
+    """One CSV file written row by row; a timer flushes it within `flush_every_s` of a row, even
+    when no further row comes (fileio.flush_periodically)."""
 
     def __init__(self, path: str | Path, columns: tuple[str, ...], flush_every_s: float = 1.0) -> None:
         self.path = Path(path)
@@ -61,30 +105,53 @@ class CsvSink:
             self._file: IO[str] = open(self.path, "w", newline="")
         except OSError as e:
             raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
+        self._lock = threading.Lock()  # rows come from the run, flushes from the timer thread
         self._writer = csv.writer(self._file)
-        self._writer.writerow(columns)
         self._flush_every = flush_every_s
-        self._last_flush = time.monotonic()
+        self._dirty_since: float | None = None
+        self._write(lambda: self._writer.writerow(columns))
+        self.flush()
+        flush_periodically(self)
+
+    def _write(self, put: Any) -> None:
+        with self._lock:
+            try:
+                put()
+            except OSError as e:
+                raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
+            if self._dirty_since is None:
+                self._dirty_since = time.monotonic()
 
     def row(self, values: tuple[Any, ...] | list[Any]) -> None:
-        self._writer.writerow(values)
-        self._maybe_flush()
+        self._write(lambda: self._writer.writerow(values))
 
     def rows(self, rows: list[tuple[Any, ...]]) -> None:
-        self._writer.writerows(rows)
-        self._maybe_flush()
+        self._write(lambda: self._writer.writerows(rows))
 
-    def _maybe_flush(self) -> None:
-        now = time.monotonic()
-        if now - self._last_flush >= self._flush_every:
-            self._file.flush()
-            self._last_flush = now
+    def flush_if_due(self) -> None:
+        since = self._dirty_since
+        if since is not None and time.monotonic() - since >= self._flush_every * 0.75:
+            self.flush()
 
     def flush(self) -> None:
-        self._file.flush()
+        with self._lock:
+            if self._file.closed:
+                return
+            self._dirty_since = None
+            try:
+                self._file.flush()
+            except OSError as e:
+                raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
 
     def close(self) -> None:
-        self._file.close()
+        stop_flushing(self)
+        with self._lock:
+            if self._file.closed:
+                return
+            try:
+                self._file.close()
+            except OSError as e:
+                raise RecordingError(f"cannot write {self.path}: {e.strerror or e}") from None
 
 
 class Recorder:
@@ -95,9 +162,10 @@ class Recorder:
         self.folder = Path(folder)
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            (self.folder / "meta.json").write_text(json.dumps({"format": FORMAT, "version": VERSION, **meta}, indent=2))
-        except OSError as e:
-            raise RecordingError(f"cannot write the recording folder {self.folder}: {e.strerror or e}") from None
+            write_json(self.folder / "meta.json", {"format": FORMAT, "version": VERSION, **meta})
+        except (OSError, OutputError) as e:
+            raise RecordingError(f"cannot write the recording folder {self.folder}: "
+                                 f"{getattr(e, 'strerror', None) or e}") from None
         self._sinks = {name: CsvSink(self.folder / name, COLUMNS[name], flush_every_s) for name in files}
         self.closed = False
 
@@ -122,6 +190,15 @@ class Recorder:
         self.closed = True
 
 
+def write_csv(path: str | Path, columns: tuple[str, ...], rows: list[tuple[Any, ...]]) -> None:
+    """A whole CSV at once, written atomically (a table made when a run ends)."""
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(columns)
+    writer.writerows(rows)
+    write_text_atomic(path, text.getvalue())
+
+
 # --- reading ---------------------------------------------------------------------------------
 
 #: Columns that hold words, not numbers.
@@ -138,24 +215,23 @@ class InputError(ValueError):
 
 def read_rows(path: str | Path, header: tuple[str, ...]) -> tuple[list[str], list[tuple[int, list[str]]]]:
     """The columns of a CSV file (its header must start with `header`) and its non-empty rows,
-    each with its line number."""
+    each with its line number; read capped and decoded (inputs.csv_rows). A last row cut short
+    by a crash (no line end, too few cells) is dropped: recordings are flushed as they go."""
     path = Path(path)
     try:
-        f = open(path, newline="", encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"{path}: {e.strerror or e}") from None
-    with f:
-        reader = csv.reader(f)
-        try:
-            first = next(reader, None)
-            if first is None:
-                raise InputError(f"{path}: empty file (expected the header {','.join(header)})")
-            cols = [c.strip() for c in first]
-            if tuple(cols[:len(header)]) != header:
-                raise InputError(f"{path}: header is {','.join(cols)!r}, expected {','.join(header)!r}")
-            return cols, [(reader.line_num, row) for row in reader if row]
-        except UnicodeDecodeError:
-            raise InputError(f"{path}: not a UTF-8 text file") from None
+        rows = csv_rows(path, path.name)
+        first = next(rows, None)
+        if first is None:
+            raise InputError(f"{path}: empty file (expected the header {','.join(header)})")
+        cols = [c.strip() for c in first[1]]
+        if tuple(cols[:len(header)]) != header:
+            raise InputError(f"{path}: header is {','.join(cols)!r}, expected {','.join(header)!r}")
+        kept = [(line, row) for line, row in rows if row]
+        if kept and len(kept[-1][1]) < len(header) and ends_cut(path):
+            kept.pop()
+        return cols, kept
+    except InputFileError as e:
+        raise InputError(str(e)) from None
 
 
 def _float(text: str, path: Path, line: int, column: str) -> float:
@@ -166,6 +242,27 @@ def _float(text: str, path: Path, line: int, column: str) -> float:
     if not math.isfinite(v):
         raise InputError(f"{path}:{line}: {column} {text!r} is not finite")
     return v
+
+
+def _log_time(text: str, path: Path, line: int) -> float:
+    """t_ms of a tag's log, in seconds: the tag's clock, never negative nor beyond MAX_LOG_T_MS."""
+    t_ms = _float(text, path, line, "t_ms")
+    if not 0 <= t_ms <= MAX_LOG_T_MS:
+        raise InputError(f"{path}:{line}: t_ms {text.strip()} is outside 0-{MAX_LOG_T_MS:g} ms (the tag's clock)")
+    return t_ms / 1000
+
+
+def _time_order(t: list[float], path: Path, what: str) -> np.ndarray:
+    """The order that sorts a log's times (a tag logs in time order; be lenient), after checking
+    that the log spans one flight at most."""
+    if not t:
+        raise InputError(f"{path}: no {what}")
+    order = np.argsort(np.asarray(t), kind="stable")
+    span = t[order[-1]] - t[order[0]]
+    if span > MAX_LOG_SPAN_S:
+        raise InputError(f"{path}: the {what} span {span:.0f} s (t_ms {t[order[0]] * 1e3:.0f} to "
+                         f"{t[order[-1]] * 1e3:.0f}), more than {MAX_LOG_SPAN_S:g} s: one flight per file")
+    return order
 
 
 def _anchor(text: str, known: set[int], path: Path, line: int, column: str) -> int:
@@ -200,9 +297,7 @@ def read_table(path: str | Path, name: str) -> Table:
     path = Path(path)
     header = COLUMNS.get(name) or ARENA_COLUMNS[name]
     _, rows = read_rows(path, header)
-    n = len(header)
-    if rows and len(rows[-1][1]) < n:
-        rows = rows[:-1]  # a crash mid-row: recordings are flushed as they go (docs/recording.md)
+    n = len(header)  # (a row cut by a crash is already dropped by read_rows)
     data: dict[str, list[Any]] = {c: [] for c in header}
     for line, row in rows:
         if len(row) < n:
@@ -242,12 +337,10 @@ def load_ranges(path: str | Path, anchor_ids: tuple[int, ...]) -> RangeLog:
         dist = _float(row[2], path, line, "distance_m")
         if dist < 0 or dist > 65.535:
             raise InputError(f"{path}:{line}: distance_m {dist} is outside 0-65.535 m")
-        t.append(_float(row[0], path, line, "t_ms") / 1000)
+        t.append(_log_time(row[0], path, line))
         a.append(aid)
         d.append(round(dist * 1000))
-    if not t:
-        raise InputError(f"{path}: no ranges")
-    order = np.argsort(np.asarray(t), kind="stable")  # a tag logs in time order; be lenient
+    order = _time_order(t, path, "ranges")
     return RangeLog(np.asarray(t)[order], np.asarray(a)[order], np.asarray(d, dtype=np.int64)[order])
 
 
@@ -286,13 +379,11 @@ def load_tdoa(path: str | Path, anchor_ids: tuple[int, ...]) -> TdoaLog:
         tdoa = _float(row[3], path, line, "tdoa_m")
         if abs(tdoa) > MAX_TDOA_M:
             raise InputError(f"{path}:{line}: tdoa_m {tdoa} is outside -{MAX_TDOA_M}..{MAX_TDOA_M} m")
-        t.append(_float(row[0], path, line, "t_ms") / 1000)
+        t.append(_log_time(row[0], path, line))
         a.append(ia)
         b.append(ib)
         v.append(round(tdoa * 1e6))
-    if not t:
-        raise InputError(f"{path}: no TDoA rows")
-    order = np.argsort(np.asarray(t), kind="stable")
+    order = _time_order(t, path, "TDoA rows")
     return TdoaLog(np.asarray(t)[order], np.asarray(a)[order], np.asarray(b)[order],
                    np.asarray(v, dtype=np.int64)[order])
 
@@ -322,9 +413,9 @@ def read_meta(folder: str | Path) -> tuple[Path, dict[str, Any], AnchorSet]:
     if not meta_path.is_file():
         raise InputError(f"{meta_path}: missing (is {d} a recording from `uwbloc sim --out` or `run --out`?)")
     try:
-        meta = json.loads(meta_path.read_text())
-    except (OSError, ValueError) as e:
-        raise InputError(f"{meta_path}: not valid JSON ({e})") from None
+        meta = load_json(meta_path, "meta.json")
+    except InputFileError as e:
+        raise InputError(str(e)) from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise InputError(f"{meta_path}: not a uwbloc recording (format is not {FORMAT!r})")
     tags = meta.get("tags")

@@ -17,6 +17,7 @@ import numpy as np
 
 from uwbloc.anchors import AnchorSet
 from uwbloc.core.engines import NullRadio, TagEngine, TagSettings
+from uwbloc.fileio import atomic_path
 from uwbloc.link.clock import SteppedClock
 from uwbloc.link.transport import MAX_PACKET, Clock, LinkError, Transport
 from uwbloc.pipeline.pose import Pose
@@ -31,14 +32,20 @@ TruthAt = Callable[[float], "tuple[float, float, float] | None"]
 class LogTransport(Transport):
     """A recording played back as the Crazyflie: before every request the logged rows up to the
     log clock's time go into the deck's own table (`_feed`), and the deck's own code answers
-    (`_answer`). Sleeping advances the log clock."""
+    (`_answer`). Sleeping advances the log clock.
+
+    With `period_s` the clock starts on the log clock's grid of polls (a multiple of the period,
+    where a host started with the log's clock polls: a simulated recording's host did), not at
+    the first row: which readings a poll sees, and so the estimate to the centimetre, depends on
+    that phase, and a replay should not depend on where the log happens to begin."""
 
     uri = "replay://"
 
-    def __init__(self, t_s: np.ndarray) -> None:
+    def __init__(self, t_s: np.ndarray, period_s: float | None = None) -> None:
         self._t_s = t_s
         self._next = 0
-        self._clock = SteppedClock(float(t_s[0]))
+        t0 = float(t_s[0])
+        self._clock = SteppedClock(t0 if period_s is None else float(np.floor(t0 / period_s)) * period_s)
         self.rows_seen = 0
 
     @property
@@ -78,8 +85,8 @@ class LogTransport(Transport):
 
 
 class ReplayTransport(LogTransport):
-    def __init__(self, log: RangeLog, anchor_ids: tuple[int, ...]) -> None:
-        super().__init__(log.t_s)
+    def __init__(self, log: RangeLog, anchor_ids: tuple[int, ...], period_s: float | None = None) -> None:
+        super().__init__(log.t_s, period_s)
         self.log = log
         # The deck's own engine and table, with the deck's settings (the engine-parameter table).
         self.deck = TagEngine(NullRadio(), TagSettings(anchor_ids=anchor_ids))
@@ -108,24 +115,26 @@ class Playable(Protocol):
 def play(pipeline: Playable, transport: LogTransport, out: str | Path, truth: TruthAt | None,
          progress: Callable[[float, float], None] | None) -> tuple[RunRecord, float]:
     """Run a pipeline over a log transport to its end, writing estimates to `out` and pairing
-    them with the truth; returns the record and the log's duration."""
-    sink = CsvSink(out, ("t_ms", "x_m", "y_m", "z_m"))
+    them with the truth; returns the record and the log's duration. An earlier `out` stays as it
+    was until the new one is whole."""
     record = RunRecord()
     t0 = transport.clock.now()
     duration = transport.t_end - t0
-    try:
-        for pose in pipeline.run(duration):
-            p = pose.position
-            sink.row((f"{pose.t * 1e3:.3f}", f"{p[0]:.5f}", f"{p[1]:.5f}", f"{p[2]:.5f}"))
-            if truth is not None:
-                tr = truth(pose.t)
-                if tr is not None:
-                    record.add(pose.t, p, pose.status, tr, pose.covariance)
-            if progress is not None:
-                progress(pose.t - t0, duration)
-    finally:
-        sink.close()
-        pipeline.close()
+    with atomic_path(out) as partial:
+        sink = CsvSink(partial, ("t_ms", "x_m", "y_m", "z_m"))
+        try:
+            for pose in pipeline.run(duration):
+                p = pose.position
+                sink.row((f"{pose.t * 1e3:.3f}", f"{p[0]:.5f}", f"{p[1]:.5f}", f"{p[2]:.5f}"))
+                if truth is not None:
+                    tr = truth(pose.t)
+                    if tr is not None:
+                        record.add(pose.t, p, pose.status, tr, pose.covariance)
+                if progress is not None:
+                    progress(pose.t - t0, duration)
+        finally:
+            sink.close()
+            pipeline.close()
     return record, duration
 
 
@@ -134,7 +143,7 @@ def run_replay(anchors: AnchorSet, log: RangeLog, settings: HostSettings, out: s
                progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
     """Replay `log` through the pipeline, write estimates to `out`; returns the metrics.
     truth(t): the true position at t, or None where there is none (e.g. `TruthTrack.at`)."""
-    transport = ReplayTransport(log, anchors.ids)
+    transport = ReplayTransport(log, anchors.ids, settings.poll.period_s)
     pipeline = HostPipeline(transport, anchors, settings)
     record, duration = play(pipeline, transport, out, truth, progress)
     metrics: dict[str, Any] = {"source": "replay", "duration_s": duration}

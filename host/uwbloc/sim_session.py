@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import math
 import time
 from collections.abc import Callable
@@ -24,22 +23,25 @@ from typing import Any
 import numpy as np
 
 from uwbloc.anchors import AnchorSet, save_anchors
+from uwbloc.bounded import DEFAULT_CAPACITY
 from uwbloc.configfile import ConfigError
 from uwbloc.estimate.types import FRESH
 from uwbloc.core.tdoa_engines import TdoaAnchorEngine, TdoaTagEngine
 from uwbloc.estimate.crlb import CrlbResult
 from uwbloc.estimate.tdoa import TdoaBatch, crlb_rmse
 from uwbloc.pipeline.pose import Pose
+from uwbloc.fileio import write_json
 from uwbloc.pipeline.runner import HostPipeline, HostSettings, PollResult
 from uwbloc.pipeline.tdoa_runner import TdoaPipeline, TdoaPollResult
 from uwbloc.protocol import PROTO_VERSION, STATS_PER_PAGE
-from uwbloc.recording import ARENA_COLUMNS, FORMAT, TDOA_HEADER, VERSION, CsvSink, Recorder
+from uwbloc.recording import ARENA_COLUMNS, FORMAT, TDOA_HEADER, VERSION, CsvSink, Recorder, write_csv
 from uwbloc.report import RunRecord, pipeline_metrics, slot_metrics, table, tags_table
 from uwbloc.scenario import Scenario
-from uwbloc.sim.airtime import airtime_use
+from uwbloc.sim.airtime import Airtime, AirtimeMeter
 from uwbloc.sim.arena import Arena, Ranging, SimCrazyflie
 from uwbloc.sim.hosts import HostCoroutines
 from uwbloc.sim.link import SimTransport
+from uwbloc.sim.ranging_errors import RangingErrors
 from uwbloc.sim_setup import host_anchors as host_anchors_from_setup
 from uwbloc.truth import TruthCache
 
@@ -87,17 +89,25 @@ class TagRun(_ScoredRun):
             meta = {"source": "sim", "scenario": session.scenario.mapping, "proto_version": PROTO_VERSION}
             self.recorder = Recorder(out, meta | ({"tag": tag} if session.scenario.multi else {}))
             save_anchors(out / "anchors.yaml", session.host_anchors)
-            cf.on_ranging = self._record_ranging
+        arena, channel = session.arena, session.arena.medium.channel
+        anchor_nodes = arena.anchors
+        self.ranging_errors = RangingErrors(
+            lambda a, t: anchor_nodes[a].position(t), cf.trajectory.position_tuple,
+            # line of sight by the channel's own record of this Crazyflie's link; without one, by the error
+            None if channel is None else lambda a: channel.blocked(cf.node.address, anchor_nodes[a].address))
+        cf.keep_rangings = False  # summed as they come: constant memory
+        cf.on_ranging = self._on_ranging
         self.pipeline = HostPipeline(self.transport, session.host_anchors, settings, self.recorder)
         self.pipeline.on_batch(self._count_fresh)
         self.truth = TruthCache(cf.truth)
-        self.record = RunRecord()
+        self.record = RunRecord(capacity=DEFAULT_CAPACITY)
         self.started = False
         self.fresh_poses = 0
 
-    def _record_ranging(self, r: Ranging) -> None:
-        assert self.recorder is not None
-        self.recorder.row("ranges.csv", (f"{r.t * 1e3:.3f}", r.anchor_id, f"{r.distance_mm / 1000:.3f}"))
+    def _on_ranging(self, r: Ranging) -> None:
+        self.ranging_errors.add(r)
+        if self.recorder is not None:
+            self.recorder.row("ranges.csv", (f"{r.t * 1e3:.3f}", r.anchor_id, f"{r.distance_mm / 1000:.3f}"))
 
     def close(self) -> None:
         self.pipeline.close()
@@ -115,45 +125,17 @@ class TagRun(_ScoredRun):
             pages = self.pipeline.poller.stats_pages()
         except Exception:  # the deck's statistics are a bonus; the run stands without them
             pages = []
-        cf = self.cf
-        arena = self.session.arena
-        good = [r for r in cf.rangings if r.distance_mm > 0]
-        channel = arena.medium.channel
-        by_anchor: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        for a, node in arena.anchors.items():
-            mine = [r for r in good if r.anchor_id == a]
-            if not mine:
-                continue
-            tag = np.array([cf.trajectory.position_tuple(r.t) for r in mine])
-            where = np.array([node.position(r.t) for r in mine])  # where it truly is (it may have moved)
-            err = np.array([r.distance_mm for r in mine]) / 1000 - np.linalg.norm(tag - where, axis=1)
-            blocked = np.zeros(len(mine), dtype=bool)
-            if channel is not None:  # this Crazyflie's own link to the anchor
-                t = np.array([r.t for r in mine])
-                for t0, t1, _ in channel.episodes(cf.node.address, node.address):
-                    blocked |= (t >= t0) & (t < t1)
-            by_anchor[a] = (err, blocked)
         host_corrections = self.pipeline.stats.host_corrections
-        none = (np.zeros(0), np.zeros(0, dtype=bool))
         for page in pages:
             # entries past the configured anchors are unused (anchor id 0 is an anchor like any other)
             for e in page.entries[:max(0, page.anchor_total - page.page * STATS_PER_PAGE)]:
-                err, blocked = by_anchor.get(e.anchor_id, none)
-                # line of sight: the channel's own record; without one, readings within 0.3 m
-                if channel is not None:
-                    los = err[~blocked]
-                else:
-                    los = err[np.abs(err - np.median(err)) < 0.3] if err.size else err
                 corrected = e.corrections + host_corrections.get(e.anchor_id, 0)
-                share = float(np.mean(blocked)) if channel is not None else float(np.mean(np.abs(err) >= 0.3))
                 out[str(e.anchor_id)] = {
                     "rangings": e.rangings,
                     "bad_readings": e.failures,
                     "success_rate": 1 - e.failures / e.rangings if e.rangings else None,
                     "corrected": corrected,
-                    "bias_m": float(np.median(los)) if los.size else None,
-                    "std_m": float(1.4826 * np.median(np.abs(los - np.median(los)))) if los.size else None,
-                    "outlier_share": share if err.size else None,
+                    **self.ranging_errors.stats(e.anchor_id),
                 }
         return out
 
@@ -171,8 +153,8 @@ class TagRun(_ScoredRun):
         m["anchors"] = self.anchor_stats()
         for a, v in learnt.items():  # the host's own estimates beside the truth
             m["anchors"].setdefault(a, {}).update(v)
-        m["rangings"] = len(self.cf.rangings)
-        m["good_rangings"] = sum(r.distance_mm > 0 for r in self.cf.rangings)
+        m["rangings"] = self.ranging_errors.rangings
+        m["good_rangings"] = self.ranging_errors.good_rangings
         yaw = self.yaw_metrics()
         if yaw is not None:
             m["setup"] = {"yaw": yaw}
@@ -317,6 +299,9 @@ class SimSession:
             loc = scenario.host.localizer
             if setup.offsets_m and not loc.anchor_offsets_m:  # as `calibrate --host-config` would give
                 loc = dataclasses.replace(loc, anchor_offsets_m=setup.offsets_m)
+            if setup.position_std_m and not loc.anchor_position_std_m:
+                loc = dataclasses.replace(loc, anchor_position_std_m=setup.position_std_m)
+            if loc is not scenario.host.localizer:
                 scenario = dataclasses.replace(scenario, host=dataclasses.replace(scenario.host, localizer=loc))
         self.scenario = scenario
         self.host_anchors = host_anchors
@@ -325,6 +310,7 @@ class SimSession:
                               f"the arena {sorted(scenario.anchors.ids)}")
         self.out = Path(out) if out is not None else None
         self.arena = Arena(scenario.arena)
+        self.arena.medium.airtime = AirtimeMeter()
         seed = scenario.arena.seed + 1
         run_of = TdoaTagRun if scenario.arena.mode == "tdoa" else TagRun
         self.runs: list[TagRun | TdoaTagRun] = [
@@ -336,6 +322,7 @@ class SimSession:
         self.wall_s = 0.0
         self.t_end = scenario.duration_s  # when the flight ends (set as it starts)
         self._collisions = 0
+        self._air = Airtime((), 0.0, 0)  # the flight's (set as it ends)
 
     # The single Crazyflie's (or the first one's) host side.
     @property
@@ -352,7 +339,7 @@ class SimSession:
                 for r in self.runs]
         meta = {"format": FORMAT, "version": VERSION, "source": "sim", "scenario": self.scenario.mapping,
                 "proto_version": PROTO_VERSION, "tags": tags}
-        (self.out / "meta.json").write_text(json.dumps(meta, indent=2))
+        write_json(self.out / "meta.json", meta)
 
     def _start_times(self) -> list[float]:
         """Each host starts when its Crazyflie is on; their polls spread over one period."""
@@ -364,6 +351,8 @@ class SimSession:
         sc = self.scenario
         wall0 = time.perf_counter()
         starts = self._start_times()
+        meter = self.arena.medium.airtime
+        assert meter is not None
         t_end: float | None = None
         try:
             if sc.arena.mode == "tdoa":
@@ -382,12 +371,16 @@ class SimSession:
                     run.started = True
                     if t_end is None:
                         t_end = self.t_end = self.arena.now + sc.duration_s
+                        meter.until = t_end
                     continue
                 t = run.step()
                 if t is not None and progress is not None:
                     progress(t, sc.duration_s)
             self.wall_s = time.perf_counter() - wall0
-            self._collisions = self.arena.medium.collisions  # the flight's, not the stats polls' after it
+            # the flight's, not the stats polls' after it
+            self._collisions = self.arena.medium.collisions
+            self._air = meter.result(min(self.t_end, self.arena.now))
+            self.arena.medium.airtime = None
             metrics = self.metrics()
         finally:
             for r in self.runs:
@@ -419,8 +412,7 @@ class SimSession:
             self.arena.hosts = None
 
     def arena_metrics(self) -> dict[str, Any]:
-        sc, medium = self.scenario, self.arena.medium
-        air = airtime_use(medium.air_log, min(self.t_end, self.arena.now))  # the flight, not the stats polls after it
+        sc, air = self.scenario, self._air
         return {
             "sim_speed_x": sc.duration_s / self.wall_s if self.wall_s > 0 else None,
             "frames": {"on_air": air.frames, "collisions": self._collisions},
@@ -458,14 +450,13 @@ class SimSession:
             for r in self.runs:
                 assert r.recorder is not None
                 r.recorder.write_json("metrics.json", metrics["tags"][r.name] | {"source": self.scenario.source})
-            (self.out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
+            write_json(self.out / "metrics.json", metrics)
         else:
             recorder = self.runs[0].recorder
             assert recorder is not None
             recorder.write_json("metrics.json", metrics)
-        sink = CsvSink(self.out / "airtime.csv", ARENA_COLUMNS["airtime.csv"])
-        sink.rows([(f"{k * 1000:.3f}", f"{share:.5f}") for k, share in enumerate(metrics["airtime"]["per_second"])])
-        sink.close()
+        rows = [(f"{k * 1000:.3f}", f"{share:.5f}") for k, share in enumerate(metrics["airtime"]["per_second"])]
+        write_csv(self.out / "airtime.csv", ARENA_COLUMNS["airtime.csv"], rows)
 
     def summary(self, metrics: dict[str, Any]) -> str:
         title = f"uwbloc sim: {self.scenario.source}, {self.scenario.duration_s:.1f} s simulated in {self.wall_s:.1f} s"

@@ -192,15 +192,17 @@ def test_settings_reach_the_engines() -> None:
 
 def test_foreign_frames_while_holding_the_token_keep_its_deadlines() -> None:
     """A frame for someone else reaching an anchor that waits (settling, waiting for an ACK)
-    must not cancel the timeout it waits for (the ideal air has no hardware frame filter)."""
+    must not cancel the timeout it waits for (the ideal air has no hardware frame filter). One
+    every 2 ms: the air destroys overlapping frames, and a 200 us frame every 0.5 ms would jam
+    four frames in five, a room no sequence should be asked to finish."""
     room = build_room(POSITIONS)
     room.start(rangings=2)
     noise = UwbLocalizeAck(hdr=MacHeader(seq=9, pan_id=PAN_ID, dst=0x0BAD, src=9), session=99).encode()
     stranger = room.air.port(20.0)
     stranger.engine = type("Mute", (), {"on_event": staticmethod(lambda ev, now: 0xFFFFFFFFFFFFFFFF)})()
     t = 0.0
-    while room.final() is None and t < 1.0:  # a stray frame every 0.5 ms, through the whole sequence
-        t += 0.0005
+    while room.final() is None and t < 1.0:  # a stray frame every 2 ms, through the whole sequence
+        t += 0.002
         room.air.run_until(t)
         room.air.transmit(stranger, noise, False)
     assert room.final() is not None and room.final().answered_mask == ALL

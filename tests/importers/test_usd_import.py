@@ -185,7 +185,7 @@ def test_bad_arguments_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixtur
     inside = tmp_path / "out" / "ranges.csv"
     inside.parent.mkdir()
     inside.write_bytes(flight_log())
-    one_line_error(capsys, ["import", "usd", str(inside), "--out", str(inside.parent)], "over the log")
+    one_line_error(capsys, ["import", "usd", str(inside), "--out", str(inside.parent)], "is the input LOG")
     assert inside.read_bytes() == flight_log() and sorted(p.name for p in inside.parent.iterdir()) == ["ranges.csv"]
 
 

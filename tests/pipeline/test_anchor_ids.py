@@ -15,10 +15,16 @@ from uwbloc.cli.main import main
 from uwbloc.scenario import default_mapping
 
 
+# The host told its radios are calibrated (no per-anchor bias states, which wander with the
+# phase of the polls in this room, so that a replay could not match the live run), for both.
+CALIBRATED_HOST = default_mapping("ideal")["host"] | {"ekf": {"anchor_bias_std_m": 0.0, "anchor_bias_drift_std_m": 0.0}}
+
+
 def room(tmp_path: Path, ids: tuple[int, ...]) -> Path:
     """The ideal room (anchors 1-6) with its anchors renumbered to `ids` (in the realistic room
     each radio's errors are drawn for its address: renumbered, they are other devices)."""
     m = default_mapping("ideal")
+    m["host"] = CALIBRATED_HOST
     old = sorted(m["anchors"])
     m["anchors"] = {new: m["anchors"][o] for new, o in zip(ids, old)}
     path = tmp_path / "room.yaml"
@@ -59,11 +65,11 @@ def test_a_room_numbered_from_zero_flies_and_replays(tmp_path: Path, numbered_fr
     assert _ids_in(rec / "ranges.csv") == set(ids)
 
     rj = tmp_path / "replay.json"
+    host = tmp_path / "host.yaml"  # the live run's host settings
+    host.write_text(yaml.safe_dump({"host": CALIBRATED_HOST}))
     assert main(["replay", "--anchors", str(rec / "anchors.yaml"), "--ranges", str(rec / "ranges.csv"),
                  "--truth", str(rec / "truth.csv"), "--out", str(tmp_path / "est.csv"), "--no-plots",
-                 "--json", str(rj)]) == 0
+                 "--config", str(host), "--json", str(rj)]) == 0
     r = json.loads(rj.read_text())
     assert set(r["anchors"]) == {str(i) for i in ids} and r["anchors"][str(ids[0])]["rangings"] > 100
-    # the live run knows its take-off pad (start_position_m); replay finds the first fix from the
-    # ranges alone, so its first second is worse
-    assert r["rmse_m"]["3d"] == pytest.approx(m["rmse_m"]["3d"], rel=0.4)
+    assert r["rmse_m"]["3d"] == pytest.approx(m["rmse_m"]["3d"], rel=0.25)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uwbloc.fileio import atomic_path
+from uwbloc.inputs import InputFileError, read_text
 
 from . import keys
 
@@ -23,6 +24,8 @@ TOKEN_FILE = "token"
 STATIONS_DIR = "stations"
 DICTIONARY_FILE = "stations.users"
 KEY_SUFFIX = ".key"
+#: A token or key is one line of a few dozen characters.
+MAX_SECRET_BYTES = 4096
 
 
 class CredentialError(ValueError):
@@ -32,8 +35,7 @@ class CredentialError(ValueError):
 def write_private(path: str | Path, text: str) -> None:
     """Write text so that only the owner can ever read it (0600 before the first byte is in),
     all or nothing (fileio.atomic_path)."""
-    with atomic_path(path) as tmp:
-        os.chmod(tmp, 0o600)
+    with atomic_path(path, mode=0o600) as tmp:
         tmp.write_text(text, encoding="utf-8")
 
 
@@ -41,9 +43,12 @@ def read_private(path: str | Path, what: str) -> str:
     path = Path(path)
     try:
         st = path.stat()
-        value = path.read_text().strip()
     except OSError as e:
         raise CredentialError(f"{path}: cannot read the {what} ({e.strerror})") from None
+    try:
+        value = read_text(path, what, MAX_SECRET_BYTES).strip()
+    except InputFileError as e:
+        raise CredentialError(str(e)) from None
     if st.st_mode & (stat.S_IRWXG | stat.S_IRWXO):
         raise CredentialError(f"{path}: the {what} is readable by others (mode {stat.S_IMODE(st.st_mode):o}); "
                               f"chmod 600 {path}")

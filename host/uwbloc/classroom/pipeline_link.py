@@ -15,6 +15,7 @@ Transport.{uri, clock, close}.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -29,6 +30,7 @@ from uwbloc.link.transport import LinkError, Transport
 from uwbloc.pipeline.deck_config import PollError
 from uwbloc.pipeline.pose import Pose
 from uwbloc.pipeline.runner import HostPipeline, HostSettings
+from uwbloc.pipeline.slots import check_slots
 
 from .localisation import UwbPose
 
@@ -45,6 +47,12 @@ class AnchorStatus:
     kind: str             # dead | failing | biased | implausible | recovered
     condition: str | None  # for "recovered": the condition that cleared
     message: str
+
+
+def check_slot_assignment(slots: int, slot: int | None) -> tuple[int, int | None]:
+    """An assignment's (slot count, slot) as the deck takes them; ConfigError when impossible."""
+    n, slot = check_slots(slots, slot, "assignment ")
+    return n or 0, slot
 
 
 class PipelineLink:
@@ -64,6 +72,8 @@ class PipelineLink:
         self._stop = False
         self.poses = 0
         self.ok_poses = 0
+        self.extpos_sent = 0      # external positions handed to the Crazyflie (send_external_position)
+        self.extpos_dropped = 0
         self._thread = threading.Thread(target=self._run, name="host pipeline", daemon=True)
         self._thread.start()
 
@@ -80,6 +90,33 @@ class PipelineLink:
             if anchors is not None and self._pipeline is not None:
                 self._pipeline.set_anchors(anchors)
             self._cv.notify_all()
+
+    def send_external_position(self, position: tuple[float, float, float]) -> None:
+        """The pose to the Crazyflie's onboard estimator while the link is up; counted (sent,
+        and not sent because the link was down)."""
+        pipeline = self._pipeline
+        if pipeline is None or not pipeline.started:
+            self.extpos_dropped += 1
+            return
+        try:
+            self._transport.send_external_position(position)
+        except LinkError:
+            self.extpos_dropped += 1
+            return
+        self.extpos_sent += 1
+
+    @property
+    def deck_slot(self) -> tuple[int, int]:
+        """(slot count, slot) as the deck last reported them; (0, 0) before it did or without slots."""
+        pipeline = self._pipeline
+        return (0, 0) if pipeline is None else (pipeline.poller.slot_count, pipeline.poller.slot)
+
+    def set_slots(self, slot_count: int, slot: int | None) -> None:
+        """Range in this TWR time slot from the next poll (and in every pipeline after it)."""
+        with self._cv:
+            self._settings = dataclasses.replace(self._settings, slot_count=slot_count, slot=slot)
+            if self._pipeline is not None:
+                self._pipeline.set_slots(slot_count, slot)
 
     def close(self) -> None:
         with self._cv:

@@ -13,6 +13,8 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
+from uwbloc.bounded import Decimated
+
 from .meters import RateMeter
 from .schema import AnchorEvent, MocapPose, StationPose, StationStatus
 
@@ -28,7 +30,7 @@ class WindowCounts:
     first_seq: int | None = None
     last_seq: int | None = None
     out_of_order: int = 0
-    latency_ms: list[float] = field(default_factory=list)
+    latency_ms: list[float] = field(default_factory=Decimated)  # a window may last a whole lesson
 
     @property
     def expected(self) -> int:
@@ -200,6 +202,8 @@ class Room:
             "published": st.published if st is not None else None,
             "refused": st.refused if st is not None else 0,
             "anchors": {str(a): c for a, c in st.anchors.items()} if st is not None else {},
+            # the TWR time slot its deck reports ranging in ("3/4"; "" without slots)
+            "deck_slot": f"{st.slot}/{st.slots}" if st is not None and st.slots else "",
         }
 
 

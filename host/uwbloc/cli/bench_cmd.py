@@ -6,7 +6,9 @@ import argparse
 from typing import Any
 
 from uwbloc.fileio import write_json
+from uwbloc.limits import MAX_BENCH_PROBLEMS, MAX_BENCH_S, MAX_SIM_S, MAX_STUDENTS
 
+from .bounds import count, seconds
 
 def add_parser(sub: Any) -> None:
     p = sub.add_parser(
@@ -22,23 +24,37 @@ def add_parser(sub: Any) -> None:
     p.add_argument("suite", nargs="?", choices=("system", "classroom"), default="system",
                    help="what to measure (default: system)")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-' for stdout)")
-    p.add_argument("--seconds", type=float, default=10.0, metavar="S",
-                   help="simulated seconds per benchmark (default 10)")
-    p.add_argument("--problems", type=int, default=1000, metavar="N", help="solver problems (default 1000)")
-    p.add_argument("--students", type=int, default=10, metavar="N", help="classroom: stations (default 10)")
-    p.add_argument("--duration", type=float, default=60.0, metavar="S",
+    p.add_argument("--seconds", type=seconds(MAX_BENCH_S), default=10.0, metavar="S",
+                   help=f"simulated seconds per benchmark (default 10, at most {MAX_BENCH_S:g})")
+    p.add_argument("--problems", type=count(1, MAX_BENCH_PROBLEMS), default=1000, metavar="N",
+                   help="solver problems (default 1000)")
+    p.add_argument("--memory", type=seconds(MAX_SIM_S), nargs="?", const=3600.0, metavar="S",
+                   help="instead: the daemon's resident memory over S simulated seconds (default 3600) on "
+                        "sim://?fast, after 60 s against the end (target: within 10 %%)")
+    p.add_argument("--students", type=count(1, MAX_STUDENTS), default=10, metavar="N",
+                   help=f"classroom: stations (default 10, at most {MAX_STUDENTS})")
+    p.add_argument("--duration", type=seconds(MAX_BENCH_S), default=60.0, metavar="S",
                    help="classroom: the measurement window (default 60 s)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from .errors import UserError
+
     if args.suite == "classroom":
         return _classroom(args)
-    from uwbloc.bench import solver_bench, system_bench
+    from uwbloc.bench import memory_bench, solver_bench, system_bench
 
-    if args.seconds <= 0 or args.problems <= 0:
-        raise UserError("--seconds and --problems must be > 0")
+    if args.memory is not None:
+        if args.memory <= 60:
+            raise UserError(f"--memory {args.memory:g}: the baseline is the memory after 60 s; run longer")
+        figures = memory_bench.run(print, args.memory)
+        ok = figures["memory"]["ratio"] <= memory_bench.TARGET_RATIO
+        print(f"  [{'met' if ok else 'MISSED'}] resident memory at the end within 10 % of the 60 s figure")
+        figures["targets"] = {"memory within 10 %": ok}
+        write_json(args.json, figures)
+        return 0
+
     try:
         import scipy  # noqa: F401
     except ImportError:

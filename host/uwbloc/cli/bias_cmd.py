@@ -9,7 +9,7 @@ from typing import Any
 from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
 from uwbloc.calibrate.bias import DEFAULT_SPLIT, BiasCalibration, BiasOptions, fit_bias, pair_with_truth
 from uwbloc.calibrate.bias_report import summary, to_json
-from uwbloc.fileio import atomic_path, output_is_not_input, write_json
+from uwbloc.fileio import check_paths, write_json
 from uwbloc.recording import load_ranges, load_truth
 
 from .errors import UserError
@@ -45,17 +45,11 @@ def add_parser(verbs: Any) -> None:
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
-    inputs = (args.anchors, args.ranges, args.truth)
-    outputs = [o for o in (args.out, args.json if args.json != "-" else None, args.plot) if o is not None]
-    for out in outputs:
-        clash = output_is_not_input(out, inputs)
-        if clash is not None:
-            raise UserError(f"{out}: is an input ({clash}); write the output elsewhere")
-    for out in outputs:
-        if not Path(out).parent.is_dir():
+    check_paths({"--anchors": args.anchors, "--ranges": args.ranges, "--truth": args.truth},
+                {"--out": args.out, "--json": args.json, "--plot": args.plot})
+    for out in (args.out, args.json if args.json != "-" else None, args.plot):
+        if out is not None and not Path(out).parent.is_dir():
             raise UserError(f"cannot write {out}: no directory {Path(out).parent}")
-    if len({str(Path(o).resolve()) for o in outputs}) < len(outputs):
-        raise UserError("--out, --json and --plot must be different files")
     if args.plot is not None and Path(args.plot).suffix[1:] not in PLOT_FORMATS:
         raise UserError(f"--plot {args.plot}: the file name must end in .{', .'.join(PLOT_FORMATS)}")
     if args.min_readings < 2:
@@ -81,15 +75,11 @@ def _plot(cal: BiasCalibration, anchors: AnchorSet, args: argparse.Namespace) ->
     detail = (f"fitted model in black; fit on the first {t} s, the rest held out (hollow)" if split is not None
               else "fitted model in black; fit on the whole session")
     fig = draw_bias_elevation(data, panels_of(cal.session, cal.predicted_m, cal.excluded, split), detail)
-    with atomic_path(args.plot) as tmp:
-        save(fig, tmp)
+    save(fig, Path(args.plot))  # atomically
 
 
 def _write_anchors(cal: BiasCalibration, anchors: AnchorSet, args: argparse.Namespace) -> None:
-    try:
-        save_anchors(args.out, cal.anchors_with_model(anchors), _header(args, cal))
-    except OSError as e:
-        raise UserError(f"cannot write {args.out}: {e.strerror or e}") from None
+    save_anchors(args.out, cal.anchors_with_model(anchors), _header(args, cal))
     check = load_anchors(args.out)  # what the pipeline will read
     if check.range_bias != cal.model or check != cal.anchors_with_model(anchors):
         raise RuntimeError(f"{args.out}: the written file does not read back as the fitted model")
@@ -111,10 +101,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         print("no --out: nothing written")
     if args.plot:
-        try:
-            _plot(cal, anchors, args)
-        except OSError as e:
-            raise UserError(f"cannot write {args.plot}: {e.strerror or e}") from None
+        _plot(cal, anchors, args)
         print(f"figure written: {args.plot}")
     if args.json:
         write_json(args.json, to_json(cal) | {"output": args.out})  # output None: nothing written

@@ -10,12 +10,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from uwbloc.fileio import write_json
+from uwbloc.fileio import check_paths, write_json
+from uwbloc.limits import MAX_RUN_S, MAX_STUDENTS
 
+from .bounds import count, seconds
 from .errors import UserError
 from .signals import terminate_as_interrupt
 
-MAX_STUDENTS = 32
 
 
 def add_parser(sub: Any) -> None:
@@ -27,8 +28,9 @@ def add_parser(sub: Any) -> None:
                                    "other student selects UWB. Prints the dashboard's URL, a status line every few "
                                    "seconds, and at the end what reached the teacher: poses, losses, latency, the "
                                    "teacher's CPU and the dashboard's update rate.")
-    p.add_argument("--sim", type=int, required=True, metavar="N", help=f"simulated students (1-{MAX_STUDENTS})")
-    p.add_argument("--duration", type=float, metavar="S", help="run S seconds once every station flies "
+    p.add_argument("--sim", type=count(1, MAX_STUDENTS), required=True, metavar="N",
+                   help=f"simulated students (1-{MAX_STUDENTS})")
+    p.add_argument("--duration", type=seconds(MAX_RUN_S), metavar="S", help="run S seconds once every station flies "
                                                                "(default: until Ctrl-C)")
     p.add_argument("--http", metavar="HOST:PORT", default="127.0.0.1:8080",
                    help="the dashboard (default 127.0.0.1:8080)")
@@ -49,10 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from uwbloc.classroom_sim.session import SimClassroom
     from uwbloc.classroom_sim.world import ONE_ARENA_EACH
 
-    if not 1 <= args.sim <= MAX_STUDENTS:
-        raise UserError(f"--sim must be 1-{MAX_STUDENTS} students, not {args.sim}")
-    if args.duration is not None and not args.duration > 0:
-        raise UserError(f"--duration must be > 0 seconds, not {args.duration}")
+    check_paths({}, {"--json": args.json}, {"--state": args.state})
     http = parse_http(args.http)
     anchors_off = tuple(_anchor_off(text) for text in args.anchor_off)
     directory = Path(args.state) if args.state else Path(tempfile.mkdtemp(prefix="uwbloc-classroom-"))

@@ -12,7 +12,8 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     from uwbloc.calibrate.errors import CalibrationError
     from uwbloc.configfile import ConfigError
     from uwbloc.estimate.types import BatchError
-    from uwbloc.fileio import WriteError
+    from uwbloc.fileio import OutputError
+    from uwbloc.inputs import InputFileError
     from uwbloc.link.transport import LinkError
     from uwbloc.pipeline.deck_config import PollError
     from uwbloc.protocol import ProtocolError
@@ -20,8 +21,8 @@ def user_error_types() -> tuple[type[BaseException], ...]:
     from uwbloc.tune.evaluate import TuneError
 
     return (UserError, AnchorFileError, ConfigError, BatchError, LinkError, PollError, ProtocolError,
-            RecordingError, InputError, CalibrationError, TuneError, WriteError, FileNotFoundError, PermissionError,
-            IsADirectoryError, *_classroom_errors())
+            RecordingError, InputError, CalibrationError, TuneError, InputFileError, OutputError,
+            FileNotFoundError, PermissionError, IsADirectoryError, *_classroom_errors())
 
 
 def _classroom_errors() -> tuple[type[BaseException], ...]:

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from uwbloc.fileio import make_folder
 from uwbloc.plots import FORMATS, RunData, load_recording, plot_run
 
 
@@ -59,19 +60,20 @@ def plot_recording(folder: str | Path, out: str | Path, fmt: str = "png", animat
                    listing: bool = True, quiet: bool = False) -> None:
     """A recording's figures; an arena's with several Crazyflies gets them per Crazyflie, in its
     folder, and the arena's own page above them."""
-    from uwbloc.plots.arena import arena_tags, load_arena, render_arena, write_arena_index
+    from uwbloc.plots.arena import load_arena, render_arena, write_arena_index
+    from uwbloc.recording import arena_tags
 
     if arena_tags(folder) is None:
-        write_plots(load_recording(folder), out, fmt, animate, listing=listing, quiet=quiet)
+        data = load_recording(folder)  # read before any folder is made
+        write_plots(data, make_folder(out, "--out"), fmt, animate, listing=listing, quiet=quiet)
         return
     stream = sys.stdout if listing else sys.stderr
     runs, metrics, air = load_arena(folder)
-    out = Path(out)
+    out = make_folder(out, "--out")
     for name, data in runs.items():
         if not quiet:
             print(f"{name}:", file=stream)
-        write_plots(data, out / name, fmt, animate, listing=listing, quiet=quiet, stream=stream)
-    out.mkdir(parents=True, exist_ok=True)
+        write_plots(data, make_folder(out / name, "--out"), fmt, animate, listing=listing, quiet=quiet, stream=stream)
     drawn, skipped = render_arena(runs, metrics, air, out, fmt)
     index = write_arena_index(out, list(runs), metrics, drawn)
     if not quiet:

@@ -8,8 +8,9 @@ import time
 from uwbloc.estimate.status import StatusEvent
 
 
-def print_event(ev: StatusEvent) -> None:
-    print(f"t={ev.t:7.2f} s  {ev.message}", file=sys.stderr)
+def print_event(ev: StatusEvent, t0: float = 0.0) -> None:
+    """An anchor status event on stderr, timed from t0 (the run's start on its link clock)."""
+    print(f"t={ev.t - t0:7.2f} s  {ev.message}", file=sys.stderr)
 
 
 class Progress:

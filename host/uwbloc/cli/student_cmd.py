@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 import time
 from typing import Any
 
-from uwbloc.fileio import write_json
+from uwbloc.fileio import check_paths, write_json
+from uwbloc.limits import MAX_RUN_S
 
+from .bounds import seconds
 from .errors import UserError
+from .link_log import LinkLog
 from .signals import terminate_as_interrupt
 
 
@@ -31,18 +35,24 @@ def add_parser(sub: Any) -> None:
                    help="the station's key file (the teacher's stations/NAME.key, mode 0600)")
     p.add_argument("--uri", metavar="URI", help="the Crazyflie's link (default: the registry's): sim://, radio://..., udp://...")
     p.add_argument("--use-uwb", action="store_true", help="select UWB (used while the teacher allows it)")
+    p.add_argument("--extpos", action="store_true",
+                   help="also send every pose safe to fly on to the Crazyflie's onboard estimator as external "
+                        "position (cflib extpos), for controllers that run onboard")
     p.add_argument("--config", metavar="FILE", help="host settings (YAML with a `host:` section)")
     p.add_argument("--scenario", metavar="FILE", help="sim:// only: the simulated arena (default: embedded)")
     p.add_argument("--sim-epoch", type=float, metavar="S",
                    help="sim:// only: the arena's time zero on this machine's monotonic clock (uwbloc classroom "
                         "sets it so that its simulated motion capture sees the same flight)")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--duration", type=seconds(MAX_RUN_S), metavar="S",
+                   help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--json", metavar="FILE", help="write the station's counts as JSON when it stops")
     p.add_argument("--quiet", action="store_true", help="warnings only")
     p.set_defaults(func=run)
 
 
 def _transport_factory(args: argparse.Namespace) -> Any:
+    link_log = LinkLog(quiet=args.quiet)  # one line per link problem, however often the link is reopened
+
     def make(uri: str) -> Any:
         if uri.startswith("sim://"):
             if uri != "sim://":
@@ -50,7 +60,7 @@ def _transport_factory(args: argparse.Namespace) -> Any:
             from uwbloc.classroom_sim.world import sim_transport
             return sim_transport(args.scenario, args.sim_epoch)
         from .run_cmd import link_transport
-        return link_transport(uri, args.quiet)
+        return link_transport(uri, link_log)
     return make
 
 
@@ -74,8 +84,9 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--teacher ENDPOINT (e.g. tcp/192.168.1.10:7447) or --scouting is needed")
     if args.teacher:
         check_endpoint(args.teacher)
-    if args.duration is not None and not args.duration > 0:
-        raise UserError(f"--duration must be > 0 seconds, not {args.duration}")
+    check_paths({"--key": args.key, "--config": args.config, "--scenario": args.scenario}, {"--json": args.json})
+    if args.sim_epoch is not None and not math.isfinite(args.sim_epoch):
+        raise UserError(f"--sim-epoch {args.sim_epoch}: not a time")
     if (args.scenario or args.sim_epoch is not None) and args.uri != "sim://":
         raise UserError("--scenario and --sim-epoch go with --uri sim://")
     if args.uri is not None and not args.uri.startswith("sim://"):
@@ -88,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
     # a station waits for its teacher as long as it takes (Ctrl-C stops it)
     bus = BusConfig(mode="client", connect=(args.teacher,) if args.teacher else (), scouting=args.scouting,
                     user=args.cf, password=password, open_wait_s=None)
-    runner = StudentRunner(StudentConfig(args.cf, bus, use_uwb=args.use_uwb), _transport_factory(args), settings,
+    station = StudentConfig(args.cf, bus, use_uwb=args.use_uwb, extpos=args.extpos)
+    runner = StudentRunner(station, _transport_factory(args), settings,
                            uri=args.uri)
     wall0 = time.monotonic()
     interrupted = False

@@ -9,8 +9,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from uwbloc.fileio import write_json
+from uwbloc.fileio import check_paths, write_json
+from uwbloc.limits import MAX_RUN_S
 
+from .bounds import seconds
 from .errors import UserError
 from .signals import terminate_as_interrupt
 
@@ -37,7 +39,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--scouting", action="store_true", help="answer multicast scouting (students may omit --teacher)")
     p.add_argument("--http", metavar="HOST:PORT", default="127.0.0.1:8080",
                    help="the dashboard (default 127.0.0.1:8080; 0.0.0.0:8080 to let student computers open their page)")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--duration", type=seconds(MAX_RUN_S), metavar="S",
+                   help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--json", metavar="FILE", help="write the last state as JSON when it stops")
     p.add_argument("--quiet", action="store_true", help="no status lines")
     p.set_defaults(func=run)
@@ -71,8 +74,8 @@ def run(args: argparse.Namespace) -> int:
     from uwbloc.classroom.registry import Registry
     from uwbloc.classroom.teacher import DEFAULT_LISTEN, Teacher, TeacherConfig
 
-    if args.duration is not None and not args.duration > 0:
-        raise UserError(f"--duration must be > 0 seconds, not {args.duration}")
+    check_paths({"--anchors": args.anchors, "--registry": args.registry}, {"--json": args.json},
+                {"--state": args.state})
     listen = check_endpoint(args.listen or DEFAULT_LISTEN)
     http = parse_http(args.http)
     state = Path(args.state) if args.state else default_state_dir()

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -39,6 +40,9 @@ from .pose import Pose
 from .loop import PipelineLoop
 from .stats import PipelineStats
 from .yaw_setup import YawMeasurement, YawSetup
+
+#: Status events kept for the metrics (the newest); a flapping anchor must not fill the memory.
+MAX_EVENTS_KEPT = 1000
 
 
 @dataclass(frozen=True)
@@ -71,7 +75,7 @@ class HostPipeline(PipelineLoop[PollResult]):
         super().__init__(self.poller)
         self.localizer = Localizer(settings.localizer, anchors)
         self.monitor = AnchorMonitor(anchors.ids, settings.localizer.monitor)
-        self._events: list[StatusEvent] = []
+        self._events: deque[StatusEvent] = deque(maxlen=MAX_EVENTS_KEPT)  # the latest; all go to on_event
         self._event_callbacks: list[Callable[[StatusEvent], None]] = []
         self._attitude: Attitude | None = None
         self._attitude_settings = settings.attitude
@@ -83,6 +87,7 @@ class HostPipeline(PipelineLoop[PollResult]):
         self._restored = 0
         self._anchors_lock = threading.Lock()
         self._next_anchors: AnchorSet | None = None
+        self._next_slots: tuple[int, int | None] | None = None
         self._earlier_corrections: dict[int, int] = {}  # eq. 5.2 counts of the localizers replaced
 
     # --- observers (on_pose, on_batch: PipelineLoop's)
@@ -93,7 +98,8 @@ class HostPipeline(PipelineLoop[PollResult]):
 
     @property
     def events(self) -> tuple[StatusEvent, ...]:
-        """Every status event so far, oldest first."""
+        """The status events so far, oldest first: the latest MAX_EVENTS_KEPT of them (every one
+        goes to the on_event callbacks and the recording)."""
         return tuple(self._events)
 
     @property
@@ -116,9 +122,20 @@ class HostPipeline(PipelineLoop[PollResult]):
         with self._anchors_lock:
             self._next_anchors = anchors
 
+    def set_slots(self, slot_count: int, slot: int | None) -> None:
+        """Range in TWR time slot `slot` of `slot_count` from the next poll on (None: the radio
+        address's), as the classroom registry assigns it; thread-safe like set_anchors."""
+        with self._anchors_lock:
+            self._next_slots = (slot_count, slot)
+
     def _switch_anchors(self) -> None:
         with self._anchors_lock:
             anchors, self._next_anchors = self._next_anchors, None
+            slots, self._next_slots = self._next_slots, None
+        if slots is not None and slots != (self.settings.slot_count, self.settings.slot):
+            self.settings = dataclasses.replace(self.settings, slot_count=slots[0], slot=slots[1])
+            if self._started and anchors is None:
+                self._configure()
         if anchors is None:
             return
         self._earlier_corrections = self._corrections()
@@ -127,6 +144,11 @@ class HostPipeline(PipelineLoop[PollResult]):
         self.monitor = AnchorMonitor(anchors.ids, self.settings.localizer.monitor)
         if self._started:
             self._configure()
+
+    @property
+    def started(self) -> bool:
+        """The transport opened and the Crazyflie configured."""
+        return self._started
 
     # --- running
 

@@ -1,10 +1,15 @@
 """What a pipeline reports of its run: `PipelineStats`, a snapshot of its counters, and the
-`PoseTally` both pipelines (ranges, TDoA) keep as they make poses."""
+`PoseTally` both pipelines (ranges, TDoA) keep as they make poses. The tally runs in constant
+memory (a daemon runs for hours): counts and maxima are exact, the percentiles come from evenly
+spread samples (uwbloc.bounded)."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from uwbloc.bounded import Decimated
 
 from .poller import PollStats
 from .pose import Pose
@@ -19,11 +24,29 @@ class Summary:
     max_s: float | None
 
     @classmethod
-    def of(cls, values: list[float]) -> Summary:
+    def of(cls, values: Sequence[float], count: int | None = None, max_s: float | None = None) -> Summary:
+        """Of `values`, or of a series of `count` values of which `values` are a sample and
+        `max_s` the largest."""
         if not values:
             return cls(0, None, None, None)
         p50, p99 = np.percentile(values, (50, 99))
-        return cls(len(values), float(p50), float(p99), float(max(values)))
+        return cls(len(values) if count is None else count, float(p50), float(p99),
+                   float(max(values)) if max_s is None else max_s)
+
+
+class _Durations:
+    """A series of durations in constant memory: exact count and maximum, a sample for the rest."""
+
+    def __init__(self) -> None:
+        self.sample: Decimated[float] = Decimated()
+        self.max_s = float("-inf")
+
+    def add(self, v: float) -> None:
+        self.sample.append(v)
+        self.max_s = max(self.max_s, v)
+
+    def summary(self) -> Summary:
+        return Summary.of(self.sample, self.sample.seen, self.max_s)
 
 
 @dataclass(frozen=True)
@@ -61,16 +84,16 @@ class PoseTally:
         self._ok_poses = 0
         self._t_first: float | None = None
         self._t_last: float | None = None
-        self._latency_s: list[float] = []
-        self._processing_s: list[float] = []
+        self._latency_s = _Durations()
+        self._processing_s = _Durations()
 
     def add(self, pose: Pose, processing_s: float) -> None:
         self._poses += 1
         self._ok_poses += pose.ok
         self._t_first = pose.t if self._t_first is None else self._t_first
         self._t_last = pose.t
-        self._latency_s.append(pose.latency_s)
-        self._processing_s.append(processing_s)
+        self._latency_s.add(pose.latency_s)
+        self._processing_s.add(processing_s)
 
     def snapshot(self, polls: PollStats, restored_connections: int = 0,
                  host_corrections: dict[int, int] | None = None) -> PipelineStats:
@@ -79,6 +102,6 @@ class PoseTally:
             rate = (self._poses - 1) / (self._t_last - self._t_first)
         return PipelineStats(
             poses=self._poses, ok_poses=self._ok_poses, update_rate_hz=rate,
-            latency=Summary.of(self._latency_s), processing=Summary.of(self._processing_s),
+            latency=self._latency_s.summary(), processing=self._processing_s.summary(),
             polls=PollCounters.of(polls), restored_connections=restored_connections,
             host_corrections=dict(host_corrections or {}))

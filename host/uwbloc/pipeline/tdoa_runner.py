@@ -62,6 +62,11 @@ class TdoaPipeline(PipelineLoop[TdoaPollResult]):
     def stats(self) -> PipelineStats:
         return self._tally.snapshot(self.poller.stats, self.transport.restored_connections)
 
+    @property
+    def started(self) -> bool:
+        """The transport opened and the deck switched to listening."""
+        return self._opened
+
     # --- running
 
     def start(self) -> None:

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib import animation
 
+from uwbloc.fileio import atomic_path
+
 from . import style
 from .analysis import Skip, estimates_xyz
 from .data import RunData
@@ -66,5 +68,6 @@ def animate_trajectory(data: RunData, path: Path) -> Path:
         return [est_line, est_dot]
 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-    anim.save(str(path), writer=writer, dpi=80)
+    with atomic_path(path) as tmp:  # a crash leaves the old animation or the new one
+        anim.save(str(tmp), writer=writer, dpi=80)
     return path

@@ -4,7 +4,6 @@ replay, assembled from the recording reader (`uwbloc.recording`). A bad file end
 a real flight), is None plus a note saying so."""
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from uwbloc.anchors import AnchorSet
+from uwbloc.inputs import InputFileError, load_json
 from uwbloc.recording import InputError, RangeLog, Table, load_ranges, load_truth, read_meta, read_table
 from uwbloc.truth import TruthTrack
 
@@ -63,16 +63,53 @@ def _truth(table: Table | None) -> TruthTrack | None:
     return TruthTrack(table.t, xyz, None if np.all(np.isnan(rpy)) else rpy)
 
 
+# The keys of metrics.json the summary pages read (docs/metrics.md), each with its shape: a
+# number (or null), a mapping of those ("*": any key), a list of one shape, or ANY.
+_NUM, _ANY = "a number", "anything"
+_XYZ = {"x": _NUM, "y": _NUM, "z": _NUM, "3d": _NUM}
+_ONE_CRAZYFLIE: dict[str, Any] = {
+    "rmse_m": _XYZ, "crlb_rmse_m": _XYZ, "p95_m": _NUM, "max_m": _NUM, "mean_error_m": [_NUM],
+    "update_rate_hz": _NUM, "fresh_update_rate_hz": _NUM, "latency_ms": {"p50": _NUM, "p99": _NUM},
+    "poll": {"rate_hz": _NUM, "timeouts": _NUM}, "sim_speed_x": _NUM, "slots": {"slot_count": _NUM, "slot": _NUM},
+    "anchors": {"*": {"success_rate": _NUM, "bad_readings": _NUM, "corrected": _NUM, "bias_m": _NUM, "std_m": _NUM}},
+    "events": [{"t_s": _NUM, "message": _ANY}],
+}
+_METRICS: dict[str, Any] = {**_ONE_CRAZYFLIE, "tags": {"*": _ONE_CRAZYFLIE}, "out_of_slot": _NUM,
+                            "airtime": {"overall": _NUM, "peak": _NUM}, "frames": {"on_air": _NUM, "collisions": _NUM}}
+
+
+def _check_shape(value: Any, shape: Any, where: str) -> None:
+    if shape == _NUM:
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise InputError(f"{where}: {str(value)[:40]!r} is not a number")
+    elif isinstance(shape, dict):
+        if not isinstance(value, dict):
+            raise InputError(f"{where}: expected a mapping, got {type(value).__name__}")
+        for key, item in value.items():
+            sub = shape.get(key, shape.get("*"))
+            if sub is not None:
+                _check_shape(item, sub, f"{where}.{key}")
+    elif isinstance(shape, list):
+        if not isinstance(value, list):
+            raise InputError(f"{where}: expected a list, got {type(value).__name__}")
+        for i, item in enumerate(value):
+            _check_shape(item, shape[0], f"{where}[{i}]")
+
+
 def read_metrics(folder: Path) -> dict[str, Any] | None:
-    """A recording's metrics.json, or None when it has none."""
+    """A recording's metrics.json, or None when it has none; InputError naming the key when a
+    value the summary pages read is not what uwbloc writes there."""
     path = folder / "metrics.json"
     if not path.is_file():
         return None
     try:
-        data = json.loads(path.read_text())
-    except ValueError as e:
-        raise InputError(f"{path}: not valid JSON ({e})") from None
-    return data if isinstance(data, dict) else None
+        data = load_json(path, "metrics.json")
+    except InputFileError as e:
+        raise InputError(str(e)) from None
+    if not isinstance(data, dict):
+        return None
+    _check_shape(data, _METRICS, str(path))
+    return data
 
 
 def load_recording(folder: str | Path) -> RunData:

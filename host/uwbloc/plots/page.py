@@ -7,6 +7,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from uwbloc.fileio import write_text_atomic
+
 from .analysis import Skip, position_errors
 from .data import RunData
 from .render import Rendered
@@ -45,9 +47,11 @@ def metrics_html(m: dict[str, Any]) -> str:
     parts = []
     if "rmse_m" in m:
         r, b = m["rmse_m"], m.get("crlb_rmse_m") or {}
-        rows = [("rmse (cm)", *(_cm(r[k]) for k in ("x", "y", "z", "3d")), _cm(m.get("p95_m")), _cm(m.get("max_m")))]
+        rmse = (_cm(r.get(k)) for k in ("x", "y", "z", "3d"))
+        rows = [("rmse (cm)", *rmse, _cm(m.get("p95_m")), _cm(m.get("max_m")))]
         if b:
-            rows.append(("Cramer-Rao bound (cm)", *(_cm(b.get(k)) for k in ("x", "y", "z", "3d")), "", ""))
+            bound = (_cm(b.get(k)) for k in ("x", "y", "z", "3d"))
+            rows.append(("Cramer-Rao bound (cm)", *bound, "", ""))
         me = m.get("mean_error_m")
         if me:
             rows.append(("mean error, estimate - truth (cm)", *(_cm(v) for v in me), "", "", ""))
@@ -75,7 +79,8 @@ def metrics_html(m: dict[str, Any]) -> str:
         parts.append(_rows(rows, ("anchor", "success", "bad readings", "corrected", "bias (cm)", "std (cm)")))
     events = m.get("events") or []
     if events:
-        items = "".join(f"<li>t = {ev['t_s']:.2f} s: {html.escape(str(ev['message']))}</li>" for ev in events[:50])
+        items = "".join(f"<li>t = {_num(ev.get('t_s'), '.2f')} s: {html.escape(str(ev.get('message')))}</li>"
+                        for ev in events[:50])
         parts.append(f"<h3>anchor events</h3><ul>{items}</ul>")
     return "".join(parts) or "<p class=note>no metrics</p>"
 
@@ -109,5 +114,5 @@ def write_index(data: RunData, rendered: Rendered) -> Path:
             + (f"<h2>notes on the files</h2><ul class=note>{notes}</ul>" if notes else "")
             + "</body></html>\n")
     path = out / "index.html"
-    path.write_text(page)
+    write_text_atomic(path, page)
     return path

@@ -58,6 +58,7 @@ PARAM_LOCALIZE_ACK_TIMEOUT_US = 2000  # wait for LOCALIZE_ACK before sending the
 PARAM_LOCALIZE_TOKEN_TRIES = 5  # LOCALIZE transmissions before an anchor is skipped
 PARAM_LOCALIZE_ATTEMPTS_PER_RANGING = 3  # a pair ends after rangings x this many attempts at most
 PARAM_LOCALIZE_TX_TIMEOUT_US = 5000  # a transmission whose PACKET_SENT never comes is taken as sent after this long
+PARAM_LOCALIZE_MCU_MARGIN_US = 500  # slack for the token sender's microcontroller between its ACK timeout and its next transmission
 PARAM_BASE_SILENCE_MARGIN_US = 500000  # added to the longest healthy silence before the base station gives a session up
 PARAM_RADIO_RETRY_US = 1000  # an engine whose radio refused to listen tries again after this long
 PARAM_TDMA_SLOT_US = 8600  # length of one time slot: six DS-TWR exchanges (a round of six anchors) at 6.8 Mbps with a 128-symbol preamble
@@ -84,6 +85,7 @@ PARAMETERS: dict[str, int] = {
     'LOCALIZE_TOKEN_TRIES': PARAM_LOCALIZE_TOKEN_TRIES,
     'LOCALIZE_ATTEMPTS_PER_RANGING': PARAM_LOCALIZE_ATTEMPTS_PER_RANGING,
     'LOCALIZE_TX_TIMEOUT_US': PARAM_LOCALIZE_TX_TIMEOUT_US,
+    'LOCALIZE_MCU_MARGIN_US': PARAM_LOCALIZE_MCU_MARGIN_US,
     'BASE_SILENCE_MARGIN_US': PARAM_BASE_SILENCE_MARGIN_US,
     'RADIO_RETRY_US': PARAM_RADIO_RETRY_US,
     'TDMA_SLOT_US': PARAM_TDMA_SLOT_US,
@@ -1904,6 +1906,7 @@ __all__ = [
     'PARAM_LOCALIZE_TOKEN_TRIES',
     'PARAM_LOCALIZE_ATTEMPTS_PER_RANGING',
     'PARAM_LOCALIZE_TX_TIMEOUT_US',
+    'PARAM_LOCALIZE_MCU_MARGIN_US',
     'PARAM_BASE_SILENCE_MARGIN_US',
     'PARAM_RADIO_RETRY_US',
     'PARAM_TDMA_SLOT_US',

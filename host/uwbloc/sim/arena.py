@@ -147,8 +147,12 @@ class SimCrazyflie:
             stale_us=fw.stale_us)
         self.attitude = OnboardAttitude(self.trajectory, cfg.attitude, arena.rng)
         self.rangings: list[Ranging] = []
+        self.keep_rangings = True  # long runs turn this off and watch on_ranging instead (memory)
         self.on_ranging: Callable[[Ranging], None] | None = None
         self._seq = 0
+        # external positions (cflib extpos) the host sent: what the onboard estimator would fuse
+        self.external_positions = 0
+        self.last_external_position: tuple[float, tuple[float, ...]] | None = None  # (arena time, xyz)
         self.tag_node: TagNode | None = None
         if cfg.mode == "tdoa":
             # The deck app's radio side (tag_node.c): the TWR tag at power-on, the TDoA listener
@@ -170,9 +174,15 @@ class SimCrazyflie:
             self._seq = seq
             anchor, mm, _ = self.engine.last_result
             r = Ranging(self.arena.loop.now, anchor, mm)
-            self.rangings.append(r)
+            if self.keep_rangings:
+                self.rangings.append(r)
             if self.on_ranging is not None:
                 self.on_ranging(r)
+
+    def receive_external_position(self, position: tuple[float, ...]) -> None:
+        if self.node.powered:
+            self.external_positions += 1
+            self.last_external_position = (self.arena.loop.now, position)
 
     def handle_app(self, request: bytes) -> bytes:
         t = self.arena.loop.now

@@ -53,6 +53,7 @@
 #define PROTO_PARAM_LOCALIZE_TOKEN_TRIES 5u /* LOCALIZE transmissions before an anchor is skipped */
 #define PROTO_PARAM_LOCALIZE_ATTEMPTS_PER_RANGING 3u /* a pair ends after rangings x this many attempts at most */
 #define PROTO_PARAM_LOCALIZE_TX_TIMEOUT_US 5000u /* a transmission whose PACKET_SENT never comes is taken as sent after this long */
+#define PROTO_PARAM_LOCALIZE_MCU_MARGIN_US 500u /* slack for the token sender's microcontroller between its ACK timeout and its next transmission */
 #define PROTO_PARAM_BASE_SILENCE_MARGIN_US 500000u /* added to the longest healthy silence before the base station gives a session up */
 #define PROTO_PARAM_RADIO_RETRY_US 1000u /* an engine whose radio refused to listen tries again after this long */
 #define PROTO_PARAM_TDMA_SLOT_US 8600u /* length of one time slot: six DS-TWR exchanges (a round of six anchors) at 6.8 Mbps with a 128-symbol preamble */
