@@ -19,8 +19,12 @@ ANCHOR_OFF_S = 22.0
 
 @pytest.fixture(scope="module")
 def room(tmp_path_factory):  # type: ignore[no-untyped-def]
-    # anchor 4 is switched off in every copy of the room for a while (arena time from the start)
-    r = SimClassroom(3, Path(tmp_path_factory.mktemp("classroom")), anchors_off=((4, ANCHOR_OFF_S, ANCHOR_OFF_S + 4),))
+    # anchor 4 is switched off in every copy of the room for a while (arena time from the start).
+    # The ideal room: these tests time the course's own machinery (table 4.1, the bus, presence),
+    # which needs every UWB station's poses `ok`; in the realistic room a station's UWB poses are
+    # `degraded` part of the time and it falls back to motion capture, as table 4.1 says it should.
+    r = SimClassroom(3, Path(tmp_path_factory.mktemp("classroom")), anchors_off=((4, ANCHOR_OFF_S, ANCHOR_OFF_S + 4),),
+                     room="ideal")
     try:
         r.start_teacher()
         r.setup_room()

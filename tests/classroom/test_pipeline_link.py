@@ -3,6 +3,7 @@ once anchors come, new anchors reach the running pipeline over the same open lin
 is reported and opened again, no anchors stop the polling, and close() closes the link."""
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -12,6 +13,7 @@ from uwbloc.anchors import AnchorSet
 from uwbloc.classroom import pipeline_link
 from uwbloc.classroom.localisation import UwbPose
 from uwbloc.classroom.pipeline_link import AnchorStatus, PipelineLink
+from uwbloc.estimate.config import EkfConfig, LocalizerConfig
 from uwbloc.link.clock import MonotonicClock
 from uwbloc.link.transport import LinkError
 from uwbloc.pipeline.runner import HostSettings
@@ -54,7 +56,11 @@ def test_the_station_flies_on_the_anchors_it_is_given(monkeypatch: pytest.Monkey
     poses: list[UwbPose] = []
     links: list[str] = []
     events: list[AnchorStatus] = []
-    link = PipelineLink(deck, HostSettings(), poses.append, events.append, lambda state, msg: links.append(state))
+    # a deck with exact ranges: a host told its radios are calibrated (no per-anchor bias states,
+    # which a Crazyflie that never moves cannot observe: its position std would stay above 'ok')
+    ekf = dataclasses.replace(EkfConfig(), anchor_bias_std_m=0.0, anchor_bias_drift_std_m=0.0)
+    settings = HostSettings(localizer=dataclasses.replace(LocalizerConfig(), ekf=ekf))
+    link = PipelineLink(deck, settings, poses.append, events.append, lambda state, msg: links.append(state))
     try:
         assert wait_until(lambda: len(poses) > 5, 1.0) is None  # no anchors yet: nothing polled
         assert deck.opens == 0

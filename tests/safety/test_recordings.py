@@ -52,7 +52,7 @@ def test_sigterm_ends_a_run_like_ctrl_c_with_summary_json_and_metrics(tmp_path: 
 
 def test_events_before_a_kill_9_are_on_disk(tmp_path: Path) -> None:
     """Two anchors die together; the process is killed (no clean-up at all) seconds later."""
-    sc = default_mapping()
+    sc = default_mapping("ideal")  # a fix from the first second; the subject is the events on disk
     sc["radio"]["anchor_failures"] = [{"id": 2, "from_s": 1.0, "to_s": 1000.0},
                                       {"id": 5, "from_s": 1.0, "to_s": 1000.0}]
     (tmp_path / "room.yaml").write_text(yaml.safe_dump(sc))

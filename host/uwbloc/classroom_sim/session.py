@@ -47,10 +47,11 @@ class Station:
 
 class SimClassroom:
     def __init__(self, students: int, directory: Path, http: tuple[str, int] = ("127.0.0.1", 0),
-                 bus_port: int | None = None, anchors_off: tuple[tuple[int, float, float], ...] = ()) -> None:
+                 bus_port: int | None = None, anchors_off: tuple[tuple[int, float, float], ...] = (),
+                 room: str | None = None) -> None:
         self.directory = directory
         directory.mkdir(parents=True, exist_ok=True)
-        self.world = SimWorld(students, directory / "sim", anchors_off=anchors_off)
+        self.world = SimWorld(students, directory / "sim", room, anchors_off=anchors_off)
         self.registry_file = directory / "registry.yaml"
         Registry([c.entry for c in self.world.crazyflies], self.registry_file).save()
         self.endpoint = f"tcp/127.0.0.1:{bus_port or free_port()}"

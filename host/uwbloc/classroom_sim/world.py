@@ -82,15 +82,16 @@ def area_around(cfg: TrajectoryConfig, margin_m: float) -> Area:
 class SimWorld:
     """N simulated Crazyflies (cf1..cfN) in the default room, their scenario files in `directory`."""
 
-    def __init__(self, n: int, directory: Path, room: Scenario | None = None,
+    def __init__(self, n: int, directory: Path, room: str | None = None,
                  anchors_off: tuple[tuple[int, float, float], ...] = ()) -> None:
-        """anchors_off: (anchor, from_s, to_s) switched off in every copy of the room at once
-        (arena time, on the shared epoch), so the stations report the same dead anchor."""
-        self.room = room or load_scenario(None)
+        """room: a shipped scenario's name (default: the realistic room); anchors_off: (anchor,
+        from_s, to_s) switched off in every copy of the room at once (arena time, on the shared
+        epoch), so the stations report the same dead anchor."""
+        self.room = load_scenario(room)
         self.directory = directory
         self.epoch = time.monotonic()
         directory.mkdir(parents=True, exist_ok=True)
-        base = default_mapping()
+        base = default_mapping(room or "default")
         self.crazyflies: list[SimCrazyflie] = []
         for i in range(n):
             name = f"cf{i + 1}"
