@@ -24,6 +24,7 @@ class PipelineLoop(ABC, Generic[R]):
         self._tally = PoseTally()
         self._pose_callbacks: list[Callable[[Pose], None]] = []
         self._batch_callbacks: list[Callable[[R], None]] = []
+        self._restored = 0  # the link's restored connections seen so far
 
     def on_pose(self, callback: Callable[[Pose], None]) -> None:
         """Call `callback(pose)` for every pose."""
@@ -40,6 +41,16 @@ class PipelineLoop(ABC, Generic[R]):
     @abstractmethod
     def step(self) -> Pose | None:
         """One poll and everything after it."""
+
+    @abstractmethod
+    def _configure(self) -> None:
+        """Tell the deck what this pipeline needs of it (anchors, mode, time slot)."""
+
+    def _configure_after_reconnect(self, restored_connections: int) -> None:
+        """A new connection may be a rebooted deck, which forgot its configuration: again."""
+        if restored_connections != self._restored:
+            self._restored = restored_connections
+            self._configure()
 
     def run(self, duration_s: float | None = None, should_stop: Callable[[], bool] | None = None) -> Iterator[Pose]:
         """Poll until duration_s of the transport's clock has passed (forever when None)."""

@@ -84,7 +84,6 @@ class HostPipeline(PipelineLoop[PollResult]):
         self.yaw_setup: YawSetup | None = YawSetup(w) if w[1] > w[0] else None
         self.yaw_measurement: YawMeasurement | None = None
         self._started = False
-        self._restored = 0
         self._anchors_lock = threading.Lock()
         self._next_anchors: AnchorSet | None = None
         self._next_slots: tuple[int, int | None] | None = None
@@ -172,10 +171,7 @@ class HostPipeline(PipelineLoop[PollResult]):
     def step(self) -> Pose | None:
         """One poll and everything after it."""
         self._switch_anchors()
-        restored = self.transport.restored_connections
-        if restored != self._restored:  # a new connection may be a rebooted deck: configure it again
-            self._restored = restored
-            self._configure()
+        self._configure_after_reconnect(self.transport.restored_connections)
         snap = self.poller.poll()
         if snap is None:
             return None

@@ -51,7 +51,6 @@ class TdoaPipeline(PipelineLoop[TdoaPollResult]):
         self.localizer = TdoaLocalizer(settings.localizer.tdoa, anchors, start, settings.localizer.anchor_offsets_m)
         self._configure_deck = configure
         self._opened = False
-        self._restored = 0
 
     @property
     def events(self) -> tuple[StatusEvent, ...]:
@@ -89,10 +88,7 @@ class TdoaPipeline(PipelineLoop[TdoaPollResult]):
 
     def step(self) -> Pose | None:
         """One poll and everything after it."""
-        restored = self.transport.restored_connections
-        if restored != self._restored:  # a new connection may be a rebooted deck, ranging again
-            self._restored = restored
-            self._configure()
+        self._configure_after_reconnect(self.transport.restored_connections)
         snap = self.poller.poll()
         if snap is None:
             return None
