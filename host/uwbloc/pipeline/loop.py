@@ -7,18 +7,31 @@ modified by the pipeline afterwards: they may be kept.
 """
 from __future__ import annotations
 
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator
-from typing import Generic, TypeVar
+from typing import Generic, Protocol, TypeVar
+
+from uwbloc.link.transport import Clock, Transport
 
 from .poller import PollSchedule
 from .pose import Pose
 from .stats import PoseTally
 
 R = TypeVar("R")  # what one poll hands its observers (PollResult, TdoaPollResult)
+S = TypeVar("S", covariant=True)  # what one poll of the deck brings (Snapshot, TdoaSnapshot)
 
 
-class PipelineLoop(ABC, Generic[R]):
+class DeckPoller(Protocol[S]):
+    @property
+    def clock(self) -> Clock: ...
+
+    def poll(self) -> S | None: ...
+
+
+class PipelineLoop(ABC, Generic[R, S]):
+    transport: Transport
+
     def __init__(self, schedule: PollSchedule) -> None:
         self._schedule = schedule
         self._tally = PoseTally()
@@ -46,11 +59,17 @@ class PipelineLoop(ABC, Generic[R]):
     def _configure(self) -> None:
         """Tell the deck what this pipeline needs of it (anchors, mode, time slot)."""
 
-    def _configure_after_reconnect(self, restored_connections: int) -> None:
-        """A new connection may be a rebooted deck, which forgot its configuration: again."""
-        if restored_connections != self._restored:
-            self._restored = restored_connections
+    def _poll(self, poller: DeckPoller[S]) -> tuple[S, float, float] | None:
+        """The deck's table (a reconnected deck configured again first: it may have rebooted and
+        forgotten), with the clock's time it arrived and the processing clock's start."""
+        restored = self.transport.restored_connections
+        if restored != self._restored:
+            self._restored = restored
             self._configure()
+        snap = poller.poll()
+        if snap is None:
+            return None
+        return snap, poller.clock.now(), time.perf_counter()
 
     def run(self, duration_s: float | None = None, should_stop: Callable[[], bool] | None = None) -> Iterator[Pose]:
         """Poll until duration_s of the transport's clock has passed (forever when None)."""

@@ -64,7 +64,7 @@ class PollResult:
     pose: Pose | None
 
 
-class HostPipeline(PipelineLoop[PollResult]):
+class HostPipeline(PipelineLoop[PollResult, Snapshot]):
     def __init__(self, transport: Transport, anchors: AnchorSet, settings: HostSettings = HostSettings(),
                  recorder: Recorder | None = None) -> None:
         self.transport = transport
@@ -171,12 +171,10 @@ class HostPipeline(PipelineLoop[PollResult]):
     def step(self) -> Pose | None:
         """One poll and everything after it."""
         self._switch_anchors()
-        self._configure_after_reconnect(self.transport.restored_connections)
-        snap = self.poller.poll()
-        if snap is None:
+        polled = self._poll(self.poller)
+        if polled is None:
             return None
-        t_ready = self.poller.clock.now()
-        wall0 = time.perf_counter()
+        snap, t_ready, wall0 = polled
         batch = self._batch(snap)
         est = self.localizer.update(batch)
         for ev in self.monitor.update(batch, est):

@@ -40,7 +40,7 @@ class TdoaPollResult:
     pose: Pose | None
 
 
-class TdoaPipeline(PipelineLoop[TdoaPollResult]):
+class TdoaPipeline(PipelineLoop[TdoaPollResult, TdoaSnapshot]):
     def __init__(self, transport: Transport, anchors: AnchorSet, settings: HostSettings = HostSettings(),
                  start: tuple[float, float, float] | None = None, configure: bool = True) -> None:
         self.transport = transport
@@ -88,12 +88,10 @@ class TdoaPipeline(PipelineLoop[TdoaPollResult]):
 
     def step(self) -> Pose | None:
         """One poll and everything after it."""
-        self._configure_after_reconnect(self.transport.restored_connections)
-        snap = self.poller.poll()
-        if snap is None:
+        polled = self._poll(self.poller)
+        if polled is None:
             return None
-        t_ready = self.poller.clock.now()
-        wall0 = time.perf_counter()
+        snap, t_ready, wall0 = polled
         batch = self.batch(snap)
         est = self.localizer.update(batch)
         processing = time.perf_counter() - wall0
