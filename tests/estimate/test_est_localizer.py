@@ -246,3 +246,28 @@ def test_the_anchors_own_position_error_is_in_the_covariance() -> None:
     assert told_cov >= 0.95 and told_std > untold_std + 0.03, (told_cov, told_std, untold_cov, untold_std)
     with pytest.raises(ConfigError, match="anchor_position_std_m.2"):
         LocalizerConfig.from_mapping({"anchor_position_std_m": {2: [0.1, -0.1, 0.1]}})
+
+
+def test_readings_that_never_agree_are_tried_ten_times_a_second_not_every_poll() -> None:
+    """Without a track, a robust fix costs milliseconds: one the readings refused waits 0.1 s
+    before the next try (the readings keep being gathered), so acquiring holds a core's share
+    below what every 15 ms poll would take; readings that agree then start the track."""
+    anchors = room_anchors()
+    loc = Localizer(LocalizerConfig(), anchors)
+    tries = []
+    fix = loc._robust_fix
+    loc._robust_fix = lambda *a, **k: tries.append(1) or fix(*a, **k)  # type: ignore[method-assign]
+    f = VALID | FRESH
+    t = 0.0
+    for _ in range(int(2.0 / 0.015)):  # 2 s of readings no point agrees with: 0.3 m to anchors metres apart
+        t += 0.015
+        assert loc.update(_batch(t, [1, 2, 3, 4, 5, 6], [0.3] * 6, [f] * 6)) is None
+    assert 10 <= len(tries) <= 21, len(tries)
+    p = np.array([3.0, 3.0, 1.0])
+    d = np.linalg.norm(p - anchors.positions, axis=1).tolist()
+    est = None
+    for _ in range(40):
+        t += 0.015
+        est = est or loc.update(_batch(t, [1, 2, 3, 4, 5, 6], d, [f] * 6))
+    assert est is not None
+    np.testing.assert_allclose(est.position, p, atol=0.05)

@@ -43,6 +43,8 @@ _SHORT_SHARE_LIMIT = 0.15   # readings far shorter than predicted: impossible fo
 _FIX_AGREE_M = 0.25         # a fresh fix's readings agree with it within max(4 sigma, this)
 _FIX_MAX_DROPPED = 2        # a fresh fix may leave out this many readings (as NLOS)
 _SETTLE_POLLS = 10          # a new track reports 'init' this many polls (its checks need a history)
+_ACQUIRE_RETRY_S = 0.1      # without a track, a fix the readings refused is tried again this much later:
+                            # a robust fix costs ~8 ms, and every 15 ms poll would spend most of a core
 _FIRST_FIX_S = 0.2          # the first fix takes each anchor's median over this long
 _SHORT_RESTART_POLLS = 20   # this many polls in a row with too many short readings: restart
 _RESTART_PATIENCE_POLLS = 20  # after this many refused replacements, a track may be replaced anywhere
@@ -123,6 +125,7 @@ class Localizer:
         self._restart_refused = 0  # ekf: replacement fixes refused in a row (far from the track)
         self._t_first: float | None = None  # ekf: the first poll (for start_hold_s)
         self._pad_refused = False  # ekf: the first fix put the Crazyflie elsewhere than start_position_m
+        self._acquire_at = -math.inf  # ekf without a track: the next fix attempt is due then
         self._pad_at = None if cfg.start_position_m is None else np.asarray(cfg.start_position_m, dtype=float)
         self._trusted_at = [-math.inf] * len(anchors)  # ekf: when each anchor last had a trusted reading accepted
         self._sus = [False] * len(anchors)  # ekf: the suspects after the last update
@@ -413,7 +416,10 @@ class Localizer:
         n = len(d)
         first = not ekf.biases_initialized
         if first:
-            gathered = self._gather_first(batch.t, bm, d, [j for j in cand if fresh[j]], mts)
+            self._buffer_first(batch.t, bm, [j for j in cand if fresh[j]], d, mts)
+            if batch.t < self._acquire_at:
+                return None  # the readings keep being gathered; the fix waits for its retry time
+            gathered = self._gather_first(batch.t)
             if gathered is None:
                 return None
             rows, values, times = gathered
@@ -424,6 +430,8 @@ class Localizer:
             values = [d[j] - known[r] for j, r in zip(cand, rows)]
             times = [mts[j] for j in cand]
             positions = cand
+        if not ekf.initialized and batch.t < self._acquire_at:
+            return None  # the readings keep being gathered; the fix waits for its retry time
         sig = [self.config.std_of(self.anchors.ids[r]) * ekf.noise_scale for r in rows]
         prior = None
         if ekf.initialized and ekf.position_std(batch.t) <= self.config.ekf.max_position_std_m \
@@ -441,6 +449,8 @@ class Localizer:
         if positions is not None and kept:
             residuals[[positions[i] for i in kept]] = res.residuals_m
         if res.status != OK or res.covariance is None or not kept:
+            if not ekf.initialized:
+                self._acquire_at = batch.t + _ACQUIRE_RETRY_S
             if not ekf.initialized and res.status == DEGENERATE:  # say why there is no track
                 return (PositionEstimate(batch.t, res.position, None, None, np.zeros(n, dtype=bool), residuals,
                                          res.status), [math.nan] * n)
@@ -482,16 +492,19 @@ class Localizer:
         """The take-off pad's position (start_position_m), unless the readings refused it."""
         return None if self._pad_refused else self._pad_at
 
-    def _gather_first(self, t: float, bm: _BatchMap, d: list[float], cand: list[int],
-                      mts: list[float]) -> tuple[list[int], list[float], list[float]] | None:
-        """Readings for the first fix: each anchor's median range and time over the last
-        _FIRST_FIX_S (its latest reading when it has fewer than three: heavy frame loss),
-        once that much has been gathered (None until then)."""
+    def _buffer_first(self, t: float, bm: _BatchMap, cand: list[int], d: list[float], mts: list[float]) -> None:
+        """Keep the last _FIRST_FIX_S of readings for the first fix."""
         buf = self._first_buf
         for j in cand:
             buf.append((mts[j], bm.rows_l[j], d[j]))
         while buf and buf[0][0] < t - _FIRST_FIX_S:
             buf.popleft()
+
+    def _gather_first(self, t: float) -> tuple[list[int], list[float], list[float]] | None:
+        """Readings for the first fix: each anchor's median range and time over the last
+        _FIRST_FIX_S (its latest reading when it has fewer than three: heavy frame loss),
+        once that much has been gathered (None until then)."""
+        buf = self._first_buf
         if not buf or buf[-1][0] - buf[0][0] < 0.8 * _FIRST_FIX_S:
             return None
         per: dict[int, list[tuple[float, float]]] = {}
