@@ -1,4 +1,4 @@
-"""`uwbloc calibrate` and `uwbloc anchors` as a user meets them, the issue's done criteria
+"""`uwbloc calibrate` and `uwbloc anchors` as a user meets them, the acceptance criteria
 included: the simulated room calibrated within 5 cm RMS in under 10 s of simulated time, an
 anchor switched off named and the rest solved, and a flight on the calibrated file as accurate
 as on the true positions (within 20 %)."""

@@ -1,4 +1,4 @@
-"""TWR time slots from the classroom registry (issue: several Crazyflies in one room): the
+"""TWR time slots from the classroom registry (several Crazyflies in one room): the
 teacher's registry puts each Crazyflie in a slot, the station hands it to its deck, and the deck
 reports ranging there; a slot changed on the dashboard moves the running deck, over the same
 link. Everything on loopback, every wait bounded."""

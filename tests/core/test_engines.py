@@ -179,7 +179,7 @@ def test_anchor_gives_up_on_a_missing_final() -> None:
     assert anchor.counters["timeouts"] == 1
 
 
-# --- radio faults (issue: one SPI glitch must not leave an engine deaf)
+# --- radio faults (one SPI glitch must not leave an engine deaf)
 
 def test_anchor_survives_a_receiver_that_refuses_to_start() -> None:
     """A failed rx_start is noticed and retried: before, the anchor stayed deaf until reset."""

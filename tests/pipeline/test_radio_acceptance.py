@@ -1,4 +1,4 @@
-"""Acceptance figures of the real-radio work (issue 9), flown as a user flies them: through the
+"""Acceptance figures of the real-radio work, flown as a user flies them: through the
 whole host pipeline, scored against the simulator's truth. CI-sized (a few seeds, short flights);
 the full sweeps are commands (docs/simulation.md, "Measured"), e.g.
 
@@ -93,7 +93,7 @@ def test_a_bad_anchor_passes_no_false_ok(changed) -> None:  # type: ignore[no-un
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 5])
 def test_nlos_bursts_neither_drag_the_track_nor_pass_as_ok(seed: int) -> None:
-    """Issue 9: with outlier_prob 0.3 and 1 m the old common-offset EKF locked on 3.7 m away.
+    """With outlier_prob 0.3 and 1 m the old common-offset EKF locked on 3.7 m away.
     Seed 5: NLOS taught the biases too long in the first second, and every restart took them as
     known (61 cm RMSE) until a restart for readings far too short forgot them."""
     m, _ = fly("ideal", seed, 20.0, "radio.outlier_prob=0.3", "radio.outlier_bias_m=1.0")

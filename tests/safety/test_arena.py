@@ -1,4 +1,4 @@
-"""Issue 13's guarantees for the simulated arena of several Crazyflies (`tags:`): `sim --out`
+"""The data-safety guarantees for the simulated arena of several Crazyflies (`tags:`): `sim --out`
 writes a recording of recordings (a folder per Crazyflie) that --force replaces whole, every
 Crazyflie's files are flushed on the timer, and each Crazyflie's host side runs in constant
 memory, as the single one does."""

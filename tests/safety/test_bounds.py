@@ -1,4 +1,4 @@
-"""Issue 13, items 4, 5, 7: every input has a plausible range and every loop a deadline; absurd
+"""Data safety, bounds: every input has a plausible range and every loop a deadline; absurd
 inputs are refused at once, in one line, instead of running for ever or filling the memory."""
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ def test_a_tiny_offset_round_trips_through_the_file(capsys, anchors_file: Path) 
 
 def test_a_ranges_file_spanning_years_is_refused(tmp_path: Path, anchors_file: Path) -> None:
     ranges = tmp_path / "r.csv"
-    ranges.write_text("t_ms,anchor_id,distance_m\n0,1,3.0\n1e10,1,3.0\n")  # the issue's 46 bytes
+    ranges.write_text("t_ms,anchor_id,distance_m\n0,1,3.0\n1e10,1,3.0\n")  # two readings 116 days apart
     quick_one_line("replay", "--anchors", str(anchors_file), "--ranges", str(ranges), "--out",
                    str(tmp_path / "e.csv"), "--no-plots", needle="span")
 

@@ -1,4 +1,4 @@
-"""Issue 13, items 10 and 13: calibrate refuses distances no room can have, ends when the base
+"""Data safety in calibrate: it refuses distances no room can have, ends when the base
 station never does, and no longer loses a whole sequence to a lost token acknowledgement."""
 from __future__ import annotations
 

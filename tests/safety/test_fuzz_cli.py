@@ -1,4 +1,4 @@
-"""Fuzzing every command's file inputs and arguments (issue 13's done criterion).
+"""Fuzzing every command's file inputs and arguments (no traceback, exit 2, one line).
 
 Each case runs the command line in-process (`uwbloc.cli.main.main`) on files made for it and fails
 on any of: an exception escaping main (a traceback), exit codes other than 0 and 2, an exit 2

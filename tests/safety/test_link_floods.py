@@ -1,4 +1,4 @@
-"""Issue 13, item 9: link trouble prints one line per distinct problem, counted, and --duration
+"""Link trouble prints one line per distinct problem, counted, and --duration
 holds while the daemon reconnects."""
 from __future__ import annotations
 

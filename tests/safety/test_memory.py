@@ -1,4 +1,4 @@
-"""Issue 13, item 6: the daemon runs in constant memory (a whole lesson), measured as the user
+"""The daemon runs in constant memory (a whole lesson), measured as the user
 runs it: `uwbloc run --uri sim://?fast` on simulated time, resident memory after 60 s and at the end.
 The full hour is `uwbloc bench --memory 3600` (docs/metrics.md); CI runs five minutes."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue 13, items 1-2: uwbloc never overwrites what the user gave it, and every file it writes
+"""uwbloc never overwrites what the user gave it, and every file it writes
 for the user appears whole or not at all."""
 from __future__ import annotations
 

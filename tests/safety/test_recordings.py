@@ -1,4 +1,4 @@
-"""Issue 13, item 3: a recording loses at most the last second, whatever ends the run."""
+"""A recording loses at most the last second, whatever ends the run."""
 from __future__ import annotations
 
 import json

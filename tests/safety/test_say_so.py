@@ -1,4 +1,5 @@
-"""Issue 13, items 11, 12 and 14: say so instead of guessing."""
+"""Say so instead of guessing: inputs that are ambiguous or contradict each other are refused, and
+what goes wrong is named for what it is."""
 from __future__ import annotations
 
 import re

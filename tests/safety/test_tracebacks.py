@@ -1,4 +1,4 @@
-"""Issue 13, item 8: inputs that used to end in a traceback now end in one line and exit 2."""
+"""Inputs that used to end in a traceback now end in one line and exit 2."""
 from __future__ import annotations
 
 import shutil

@@ -56,7 +56,7 @@ def test_uncalibrated_ranges_read_short_as_bitcraze_measured(realistic) -> None:
 
 
 def test_each_antenna_pattern_peaks_within_its_amplitude(realistic) -> None:  # type: ignore[no-untyped-def]
-    """issue 680: +-15 cm with antenna orientation. Every node's even pattern peaks between half
+    """crazyflie-firmware issue 680: +-15 cm with antenna orientation. Every node's even pattern peaks between half
     and all of amplitude_m, plus a phase-centre offset of at most phase_centre_m."""
     o = realistic.arena.radio.orientation
     rng = np.random.default_rng(0)

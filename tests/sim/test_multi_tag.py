@@ -73,7 +73,7 @@ def test_tags_are_checked_as_the_deck_and_the_host_would() -> None:
 
 
 def test_four_crazyflies_in_slots_never_collide_and_each_scores_near_alone() -> None:
-    """The TWR done-when of issue 11 on a shorter flight: 4 Crazyflies, 6 anchors, 4 slots."""
+    """The TWR acceptance target (docs/multi-tag.md) on a shorter flight: 4 Crazyflies, 6 anchors, 4 slots."""
     sc = parse_scenario(classroom(15.0), "classroom")
     session = SimSession(sc)
     m = session.run()
@@ -89,7 +89,7 @@ def test_four_crazyflies_in_slots_never_collide_and_each_scores_near_alone() -> 
         alone = fly_alone(sc, name)
         assert alone["slots"]["slot_count"] == 0
         ratios.append(t["rmse_m"]["3d"] / alone["rmse_m"]["3d"])
-    # Issue 11's target is 1.5 each; with the robust range EKF this flight gives 1.09-1.51 (cf4),
+    # The target is 1.5 each; with the robust range EKF this flight gives 1.09-1.51 (cf4),
     # so: 1.5 on average, and none far beyond (docs/multi-tag.md)
     assert sum(ratios) / len(ratios) <= 1.5 and max(ratios) <= 1.6, ratios
 

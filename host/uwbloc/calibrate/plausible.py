@@ -1,4 +1,4 @@
-"""Whether a self-localization's readings and result can describe a real room (issue: say so
+"""Whether a self-localization's readings and result can describe a real room (to say so
 instead of guessing). A DW1000 ranges a few hundred metres at most (its datasheet gives some
 290 m line of sight at 110 kbps), an antenna-delay error is centimetres (a few tens of 15.65 ps
 ticks), anchors cannot share a point, and the solved positions must reproduce the measured
