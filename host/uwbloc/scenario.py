@@ -99,8 +99,8 @@ def shipped_name(path: str | Path | None) -> str | None:
 
 
 def load_scenario(path: str | Path | None) -> Scenario:
-    """The scenario in `path`, a shipped one by name (`ideal`, `classroom`), or the default when
-    path is None."""
+    """The scenario in `path`, a shipped one by name (`SHIPPED`: default, ideal, classroom,
+    tdoa_classroom), or the default when path is None."""
     data, source = read_scenario_mapping(path)
     return parse_scenario(data, source)
 
