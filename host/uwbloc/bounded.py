@@ -4,12 +4,16 @@
 appended: when full it drops every other item and from then on keeps one in twice as many. Its
 percentiles and spreads estimate those of the whole stream from >= capacity / 2 samples evenly
 spread in time, without a random generator (runs stay reproducible). `resident_mb` is the
-process's resident memory, for the runs that report it.
+process's resident memory, for the runs that report it; `release_free_memory` returns the C
+heap's free pages to the system, which a daemon does once a minute.
 """
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import os
-from typing import TypeVar
+from typing import Any, TypeVar
 
 T = TypeVar("T")
 
@@ -41,6 +45,23 @@ class Decimated(list[T]):
     def complete(self) -> bool:
         """Every item appended is still here."""
         return self.seen == len(self)
+
+
+def release_free_memory() -> bool:
+    """Hand the C allocator's free pages back to the system (glibc's malloc_trim). A daemon's
+    numpy temporaries of varying sizes leave freed memory scattered in the heap, which glibc keeps:
+    without this the resident size creeps up by megabytes an hour with no object alive. False
+    where the C library has no malloc_trim (it then does nothing)."""
+    trim = _malloc_trim()
+    return bool(trim(0)) if trim is not None else False
+
+
+@functools.lru_cache(maxsize=1)
+def _malloc_trim() -> Any:
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
 
 
 def resident_mb() -> float | None:

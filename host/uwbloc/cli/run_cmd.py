@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from uwbloc.anchors import AnchorSet, load_anchors, save_anchors
-from uwbloc.bounded import DEFAULT_CAPACITY, resident_mb
+from uwbloc.bounded import DEFAULT_CAPACITY, release_free_memory, resident_mb
 from uwbloc.configfile import ConfigError
 from uwbloc.fileio import check_paths, write_json
 from uwbloc.host_settings import load_host_config
@@ -188,6 +188,7 @@ def _run(args: argparse.Namespace, settings: Any, start: tuple[float, float, flo
     stopped: KeyboardInterrupt | None = None
     link_error: LinkError | None = None
     t_last = t0
+    next_trim = t0 + 60.0
     try:
         pipeline.start()
         if bounded:  # connected: the run lasts --duration from here, and reconnecting ends with it
@@ -197,6 +198,9 @@ def _run(args: argparse.Namespace, settings: Any, start: tuple[float, float, flo
                 poses.row(_pose_row(pose))
             record.add(pose.t, pose.position, pose.status, truth(pose.t) if truth else None, pose.covariance)
             t_last = pose.t
+            if pose.t >= next_trim:  # once a minute: the heap's freed pages back to the system
+                release_free_memory()
+                next_trim += 60.0
             if memory["after_60s"] is None and pose.t - t0 >= 60.0:
                 memory["after_60s"] = resident_mb()
             if not quiet and time.monotonic() - last_status >= 1.0:
