@@ -49,9 +49,11 @@ class AnchorStatus:
     message: str
 
 
-def check_slot_assignment(slots: int, slot: int | None) -> tuple[int, int | None]:
-    """An assignment's (slot count, slot) as the deck takes them; ConfigError when impossible."""
-    n, slot = check_slots(slots, slot, "assignment ")
+def check_slot_assignment(slots: int | None, slot: int | None,
+                          where: str = "assignment ") -> tuple[int, int | None]:
+    """A (slot count, slot) as the deck takes them (the registry's, an assignment's); ConfigError
+    naming `where` when impossible."""
+    n, slot = check_slots(slots, slot, where)
     return n or 0, slot
 
 
@@ -73,7 +75,6 @@ class PipelineLink:
         self.poses = 0
         self.ok_poses = 0
         self.extpos_sent = 0      # external positions handed to the Crazyflie (send_external_position)
-        self.extpos_dropped = 0
         self._thread = threading.Thread(target=self._run, name="host pipeline", daemon=True)
         self._thread.start()
 
@@ -92,16 +93,14 @@ class PipelineLink:
             self._cv.notify_all()
 
     def send_external_position(self, position: tuple[float, float, float]) -> None:
-        """The pose to the Crazyflie's onboard estimator while the link is up; counted (sent,
-        and not sent because the link was down)."""
+        """The pose to the Crazyflie's onboard estimator while the link is up (counted); dropped
+        while it is down, like the poses themselves."""
         pipeline = self._pipeline
         if pipeline is None or not pipeline.started:
-            self.extpos_dropped += 1
             return
         try:
             self._transport.send_external_position(position)
         except LinkError:
-            self.extpos_dropped += 1
             return
         self.extpos_sent += 1
 

@@ -31,11 +31,13 @@ import yaml
 
 from uwbloc.inputs import InputFileError, load_yaml_file
 from uwbloc.link.uri import UriError, parse_radio_uri, parse_udp_uri
+from uwbloc.configfile import ConfigError
 from uwbloc.protocol import MAX_SLOTS
 
 from . import keys
 from .areas import Area, AreaError
 from .credentials import write_private
+from .pipeline_link import check_slot_assignment
 
 _ADDRESS = re.compile(r"[0-9A-F]{10}")
 _ENTRY_KEYS = ("name", "uri", "student", "area", "slot")
@@ -105,7 +107,7 @@ def parse_entry(address: Any, d: Any, where: str) -> Crazyflie:
         except AreaError as e:
             raise RegistryError(str(e)) from None
     slot = d.get("slot")
-    if slot is not None and (isinstance(slot, bool) or not isinstance(slot, int) or not 0 <= slot < MAX_SLOTS):
+    if slot is not None and (isinstance(slot, bool) or not isinstance(slot, int)):
         raise RegistryError(f"{where}.slot: {slot!r} is not a time slot (0-{MAX_SLOTS - 1})")
     return Crazyflie(addr, name, check_uri(uri, addr, f"{where}.uri"), student, area, slot)
 
@@ -113,8 +115,12 @@ def parse_entry(address: Any, d: Any, where: str) -> Crazyflie:
 def check_slot_count(value: Any, where: str) -> int | None:
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_SLOTS:
+    if isinstance(value, bool) or not isinstance(value, int):
         raise RegistryError(f"{where}: {value!r} is not a slot count (0-{MAX_SLOTS}; 0 = no slots)")
+    try:
+        check_slot_assignment(value, None, f"{where}: ")
+    except ConfigError as e:
+        raise RegistryError(str(e)) from None
     return value
 
 
@@ -148,8 +154,10 @@ class Registry:
     def _check_slot(self, e: Crazyflie, replacing: Crazyflie | None = None) -> None:
         if e.slot is not None and not self.slot_count:
             raise RegistryError(f"{e.name}: slot {e.slot} needs the registry's slot count (slots: N)")
-        if e.slot is not None and self.slot_count and e.slot >= self.slot_count:
-            raise RegistryError(f"{e.name}: slot {e.slot} is not one of the {self.slot_count} slots")
+        try:  # the range the deck takes (the hosts' own rule)
+            check_slot_assignment(self.slot_count, e.slot, f"{e.name}: ")
+        except ConfigError as err:
+            raise RegistryError(str(err)) from None
         mine = self.slot_of(e)
         if mine is None:
             return
