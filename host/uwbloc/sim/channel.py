@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections import deque
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -165,6 +166,10 @@ class NodeErrors:
         return a1 * (uz * uz - 1.0 / 3.0) + a2 * cos2 + a3 * sin2 + cx * bx + cy * by + cz * uz
 
 
+#: NLOS episodes each link remembers (its statistics, for tests and figures).
+EPISODES_KEPT = 1000
+
+
 class _LinkState:
     __slots__ = ("blocked", "episodes", "extra", "t", "t_end")
 
@@ -173,7 +178,8 @@ class _LinkState:
         self.t = 0.0
         self.t_end = 0.0
         self.extra = 0.0
-        self.episodes: list[tuple[float, float, float]] = []  # (from, to, extra): the sim's truth
+        # (from, to, extra): the sim's truth, the latest EPISODES_KEPT (a flight may last hours)
+        self.episodes: deque[tuple[float, float, float]] = deque(maxlen=EPISODES_KEPT)
 
 
 class Channel:
