@@ -20,18 +20,17 @@ def free_port() -> int:
 
 
 def serve(port: int, seconds: float) -> subprocess.Popen[str]:
-    return subprocess.Popen([sys.executable, "-m", "uwbloc", "sim", "--serve-udp", str(port), "--duration",
-                             str(seconds),
-                             "--quiet"], text=True)
+    return subprocess.Popen([sys.executable, "-m", "uwbloc", "sim", "--scenario", "ideal", "--serve-udp", str(port),
+                             "--duration", str(seconds), "--quiet"], text=True)
 
 
 def test_daemon_polls_through_cflib_and_survives_a_simulator_restart(tmp_path: Path) -> None:
     port = free_port()
     anchors = tmp_path / "anchors.yaml"
     save_anchors(anchors, load_scenario(None).anchors)
-    # The daemon flies on the true anchors without a take-off pad: in the realistic room the first
-    # fix that agrees comes only once the Crazyflie has climbed (at ~2.4 s of the simulator), so the
-    # first simulator runs 5 s to leave poses before the restart on a loaded machine too.
+    # The ideal room: the subject is the link through cflib and its restart. In the realistic room the
+    # daemon, on the true anchors without a take-off pad, gets its first agreeing fix only once the
+    # Crazyflie has climbed (~2.4 s), which on a loaded machine left too few poses before the restart.
     first = serve(port, 5.0)
     try:
         time.sleep(1.0)
